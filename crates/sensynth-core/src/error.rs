@@ -1,0 +1,119 @@
+//! The one error type of the core. Every variant carries the context a user needs to find the
+//! offending input; "no winning strategy" is a result, never an error.
+
+use thiserror::Error;
+
+/// Result alias used throughout the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Everything that can go wrong in the core, with the offending values.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum Error {
+    /// A state id outside `0..num_states`.
+    #[error("{context}: state {id} does not exist (the model has {num_states} states)")]
+    UnknownState {
+        /// Where the id was found.
+        context: String,
+        /// The offending id.
+        id: u64,
+        /// How many states there are.
+        num_states: usize,
+    },
+    /// An action id or name not declared for the player who owns the source state.
+    #[error("state {state}: action {action} is not a declared {player} action")]
+    UnknownAction {
+        /// Source state.
+        state: u32,
+        /// The action, as given.
+        action: String,
+        /// Owner of the state ("system" or "environment").
+        player: String,
+    },
+    /// Two transitions for the same (state, action): the arena must be deterministic.
+    #[error("state {state}: two transitions for action '{action}' (the transition function must be deterministic)")]
+    DuplicateTransition {
+        /// Source state.
+        state: u32,
+        /// Action name.
+        action: String,
+    },
+    /// An observation class that holds both system and environment states.
+    #[error("observation {obs} holds system state {system_state} and environment state {environment_state}; the turn must be observable")]
+    MixedObservation {
+        /// Observation id.
+        obs: u32,
+        /// A system state in it.
+        system_state: u32,
+        /// An environment state in it.
+        environment_state: u32,
+    },
+    /// The initial set is empty.
+    #[error("the set of initial states is empty")]
+    EmptyInitial,
+    /// Two arrays that must have the same length do not.
+    #[error("{what}: expected length {expected}, got {got}")]
+    LengthMismatch {
+        /// Which array.
+        what: String,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// A proposition name that the model does not define.
+    #[error("unknown proposition '{name}' (known: {known})")]
+    UnknownProposition {
+        /// The unknown name.
+        name: String,
+        /// The known names, comma separated.
+        known: String,
+    },
+    /// An automaton with two transitions for one letter, or several initial states.
+    #[error("automaton is not deterministic: {detail}")]
+    NotDeterministic {
+        /// Where the non-determinism is.
+        detail: String,
+    },
+    /// An automaton whose acceptance condition is not Büchi.
+    #[error(
+        "automaton acceptance '{acceptance}' is not a Büchi condition (expected Inf(0), t or f)"
+    )]
+    NotBuchi {
+        /// The acceptance condition as written.
+        acceptance: String,
+    },
+    /// A syntax error in a HOA document.
+    #[error("HOA line {line}: {msg}")]
+    HoaParse {
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// An observation that no state of the belief can produce.
+    #[error("observation {obs} is impossible from belief {belief:?}")]
+    ImpossibleObservation {
+        /// The last belief (state ids).
+        belief: Vec<u32>,
+        /// The observation.
+        obs: u32,
+    },
+    /// A size or work budget was exceeded.
+    #[error("{what} exceeds the budget of {limit}")]
+    BudgetExceeded {
+        /// What grew too large.
+        what: String,
+        /// The limit.
+        limit: u64,
+    },
+    /// A call that makes no sense in the current state of an object, or a bad argument.
+    #[error("{0}")]
+    InvalidArgument(String),
+}
+
+impl Error {
+    /// Shorthand for [`Error::InvalidArgument`].
+    pub fn invalid(msg: impl Into<String>) -> Self {
+        Error::InvalidArgument(msg.into())
+    }
+}

@@ -1,0 +1,341 @@
+//! Turn-based graphs: the arena M (states labelled with propositions) and the game G (states
+//! marked accepting), both over one validated [`TurnGraph`] stored as CSR.
+//!
+//! Conventions: each state is owned by [`Player::System`] (player 1) or
+//! [`Player::Environment`] (player 2); each player has its own action namespace, so both may
+//! use the name `N`; the transition function is deterministic and partial; a state with no
+//! enabled move is a loss for the player who must move there.
+
+pub mod arena;
+pub mod graph;
+pub mod sensors;
+
+pub use arena::Arena;
+pub use graph::{Csr, CsrBuilder, Reverse};
+pub use sensors::{Sensor, Sensors};
+
+use crate::error::{Error, Result};
+use crate::stateset::StateSet;
+use rustc_hash::FxHashMap;
+
+/// Who moves at a state.
+#[repr(u8)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Player {
+    /// The controlled robot, player 1.
+    System = 1,
+    /// The environment, player 2.
+    Environment = 2,
+}
+
+impl Player {
+    /// Player from its number (1 system, 2 environment).
+    pub fn from_code(code: u8) -> Option<Player> {
+        match code {
+            1 => Some(Player::System),
+            2 => Some(Player::Environment),
+            _ => None,
+        }
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Player::System => "system",
+            Player::Environment => "environment",
+        }
+    }
+
+    /// The other player.
+    pub fn opponent(self) -> Player {
+        match self {
+            Player::System => Player::Environment,
+            Player::Environment => Player::System,
+        }
+    }
+}
+
+/// The validated turn structure shared by arenas and games: owners, observations, initial set,
+/// the deterministic transition function as CSR, and the two action namespaces.
+#[derive(Clone, Debug)]
+pub struct TurnGraph {
+    /// Owner of every state.
+    pub owner: Vec<Player>,
+    /// Observation id of every state; an observation class never mixes owners.
+    pub obs: Vec<u32>,
+    /// Initial states, sorted and distinct.
+    pub initial: Vec<u32>,
+    /// Forward edges; an edge's action id is in the namespace of its source's owner.
+    pub graph: Csr,
+    /// System action names.
+    pub sys_actions: Vec<String>,
+    /// Environment action names.
+    pub env_actions: Vec<String>,
+}
+
+/// Owner codes (1 or 2) to players, with the first bad index reported.
+pub fn owners_from_codes(codes: &[u8]) -> Result<Vec<Player>> {
+    codes
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            Player::from_code(c).ok_or_else(|| {
+                Error::invalid(format!(
+                    "state {i}: owner must be 1 (system) or 2 (environment), got {c}"
+                ))
+            })
+        })
+        .collect()
+}
+
+impl TurnGraph {
+    /// Validate and build. Errors: length mismatches, an edge to or from a missing state, an
+    /// action not declared for the source's owner, two edges for one (state, action), an
+    /// observation mixing owners, an empty or out-of-range initial set.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        owner: Vec<Player>,
+        obs: Vec<u32>,
+        initial: &[u32],
+        src: &[u32],
+        action: &[u32],
+        dst: &[u32],
+        sys_actions: Vec<String>,
+        env_actions: Vec<String>,
+    ) -> Result<TurnGraph> {
+        let n = owner.len();
+        if n >= u32::MAX as usize {
+            return Err(Error::BudgetExceeded {
+                what: "number of states".into(),
+                limit: u32::MAX as u64 - 1,
+            });
+        }
+        if obs.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "observation array".into(),
+                expected: n,
+                got: obs.len(),
+            });
+        }
+        if action.len() != src.len() || dst.len() != src.len() {
+            return Err(Error::LengthMismatch {
+                what: "transition arrays (src, action, dst)".into(),
+                expected: src.len(),
+                got: if action.len() != src.len() {
+                    action.len()
+                } else {
+                    dst.len()
+                },
+            });
+        }
+        for (i, ((&s, &a), &d)) in src.iter().zip(action).zip(dst).enumerate() {
+            if s as usize >= n {
+                return Err(Error::UnknownState {
+                    context: format!("transition {i} source"),
+                    id: s as u64,
+                    num_states: n,
+                });
+            }
+            if d as usize >= n {
+                return Err(Error::UnknownState {
+                    context: format!("transition {i} target"),
+                    id: d as u64,
+                    num_states: n,
+                });
+            }
+            let (names, player) = match owner[s as usize] {
+                Player::System => (&sys_actions, Player::System),
+                Player::Environment => (&env_actions, Player::Environment),
+            };
+            if a as usize >= names.len() {
+                return Err(Error::UnknownAction {
+                    state: s,
+                    action: format!("#{a}"),
+                    player: player.name().into(),
+                });
+            }
+        }
+        let graph = Csr::from_edges(n, src, action, dst, |q, a| {
+            let names = if owner[q as usize] == Player::System {
+                &sys_actions
+            } else {
+                &env_actions
+            };
+            names
+                .get(a as usize)
+                .cloned()
+                .unwrap_or_else(|| format!("#{a}"))
+        })?;
+        check_observations(&owner, &obs)?;
+        let mut init: Vec<u32> = initial.to_vec();
+        if init.is_empty() {
+            return Err(Error::EmptyInitial);
+        }
+        if let Some(&bad) = init.iter().find(|&&q| q as usize >= n) {
+            return Err(Error::UnknownState {
+                context: "initial state".into(),
+                id: bad as u64,
+                num_states: n,
+            });
+        }
+        init.sort_unstable();
+        init.dedup();
+        Ok(TurnGraph {
+            owner,
+            obs,
+            initial: init,
+            graph,
+            sys_actions,
+            env_actions,
+        })
+    }
+
+    /// Number of states.
+    #[inline]
+    pub fn num_states(&self) -> usize {
+        self.owner.len()
+    }
+
+    /// Number of edges.
+    #[inline]
+    pub fn num_edges(&self) -> usize {
+        self.graph.num_edges()
+    }
+
+    /// Action names of `player`.
+    pub fn actions_of(&self, player: Player) -> &[String] {
+        match player {
+            Player::System => &self.sys_actions,
+            Player::Environment => &self.env_actions,
+        }
+    }
+
+    /// Name of the action of edge `e`, which leaves state `q`.
+    pub fn action_name(&self, q: u32, e: usize) -> &str {
+        &self.actions_of(self.owner[q as usize])[self.graph.action(e) as usize]
+    }
+
+    /// Check a state id from outside.
+    pub fn check_state(&self, q: u64, context: &str) -> Result<u32> {
+        if q as usize >= self.num_states() {
+            Err(Error::UnknownState {
+                context: context.into(),
+                id: q,
+                num_states: self.num_states(),
+            })
+        } else {
+            Ok(q as u32)
+        }
+    }
+}
+
+/// The turn must be observable: every observation class holds states of one owner only.
+pub fn check_observations(owner: &[Player], obs: &[u32]) -> Result<()> {
+    let mut seen: FxHashMap<u32, (Player, u32)> = FxHashMap::default();
+    for (q, (&p, &o)) in owner.iter().zip(obs).enumerate() {
+        match seen.get(&o) {
+            None => {
+                seen.insert(o, (p, q as u32));
+            }
+            Some(&(p0, q0)) if p0 != p => {
+                let (s, e) = if p0 == Player::System {
+                    (q0, q as u32)
+                } else {
+                    (q as u32, q0)
+                };
+                return Err(Error::MixedObservation {
+                    obs: o,
+                    system_state: s,
+                    environment_state: e,
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// Where a product state comes from.
+#[derive(Clone, Debug)]
+pub struct Origin {
+    /// Arena state of every game state.
+    pub arena_state: Vec<u32>,
+    /// Automaton state of every game state.
+    pub dba_state: Vec<u32>,
+    /// Number of automaton states.
+    pub num_dba_states: usize,
+}
+
+/// A turn-based Büchi game G: the turn graph, its predecessor index, the accepting set F, the
+/// sensing actions, and (for a product) the arena and automaton state of every state.
+#[derive(Clone, Debug)]
+pub struct Game {
+    /// Turn structure.
+    pub graph: TurnGraph,
+    /// Predecessor index of `graph.graph`.
+    pub rev: Reverse,
+    /// Accepting states F.
+    pub accepting: StateSet,
+    /// Product provenance, `None` for an explicit game.
+    pub origin: Option<Origin>,
+    /// Sensing actions over the game's states.
+    pub sensors: Sensors,
+}
+
+impl Game {
+    /// An explicit game from a validated turn graph.
+    pub fn new(graph: TurnGraph, accepting: StateSet, sensors: Sensors) -> Result<Game> {
+        let n = graph.num_states();
+        if accepting.universe() != n {
+            return Err(Error::LengthMismatch {
+                what: "accepting mask".into(),
+                expected: n,
+                got: accepting.universe(),
+            });
+        }
+        sensors.check(n)?;
+        let rev = graph.graph.reverse();
+        Ok(Game {
+            graph,
+            rev,
+            accepting,
+            origin: None,
+            sensors,
+        })
+    }
+
+    /// Number of states.
+    #[inline]
+    pub fn num_states(&self) -> usize {
+        self.graph.num_states()
+    }
+
+    /// Number of edges.
+    #[inline]
+    pub fn num_edges(&self) -> usize {
+        self.graph.num_edges()
+    }
+
+    /// Owner of `q`.
+    #[inline]
+    pub fn owner(&self, q: u32) -> Player {
+        self.graph.owner[q as usize]
+    }
+
+    /// Successor of `q` under `action`.
+    #[inline]
+    pub fn successor(&self, q: u32, action: u32) -> Option<u32> {
+        self.graph.graph.successor(q, action)
+    }
+
+    /// Approximate heap bytes of the game.
+    pub fn heap_bytes(&self) -> usize {
+        let n = self.num_states();
+        self.graph.graph.heap_bytes()
+            + self.rev.heap_bytes()
+            + n * 5
+            + n / 8
+            + self.origin.as_ref().map_or(0, |o| 8 * o.arena_state.len())
+            + self.sensors.heap_bytes()
+    }
+}

@@ -1,0 +1,3 @@
+//! File formats written by the core.
+
+pub mod pgsolver;

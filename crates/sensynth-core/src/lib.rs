@@ -1,0 +1,19 @@
+//! sensynth-core: reactive synthesis with active sensing under partial observation.
+//!
+//! Data flows one way: [`game::Arena`] ⋉ [`automaton::Dba`] → [`game::Game`] (product) →
+//! [`solve::Solution`] (complete information) → belief-based progress and sensing strategies
+//! → planner → simulator and closed-loop verification.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod automaton;
+pub mod error;
+pub mod game;
+pub mod io;
+pub mod product;
+pub mod solve;
+pub mod stateset;
+pub mod verify;
+
+pub use error::{Error, Result};
+pub use stateset::StateSet;

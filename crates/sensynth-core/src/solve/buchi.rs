@@ -1,0 +1,128 @@
+//! Büchi games with complete information.
+//!
+//! Win₁ = νZ. Attr₁(F ∩ CPre₁(Z)) inside Z, computed by the classic iteration: Y = Attr₁ of the
+//! accepting states of Z that can stay in Z; if Y = Z stop, else remove Attr₂(Z \ Y) from Z.
+//! Each round is linear, at most |Q| rounds: O(|Q|·|E|) worst case, few rounds in practice.
+//!
+//! Then the rank layers: W₀ = F ∩ Win₁ and W_i the states that Attr₁(W₀) inside Win₁ adds in
+//! its i-th breadth-first round (so ranks are canonical). A system state of W_i, i > 0, has a
+//! move into W_{i-1}; an environment state of W_i has all its moves into lower layers; a
+//! state of W₀ has a move (system) or all moves (environment) inside Win₁. WS picks, at each
+//! system state of Win₁, the move to the successor of least rank in Win₁, the smallest action
+//! id among ties; allow(q) holds the actions whose successor is in Win₁. A state with no
+//! enabled move is lost by the player who must move there.
+
+use super::attractor::attractor;
+use crate::game::{Game, Player};
+use crate::stateset::StateSet;
+
+/// Rank of a state outside Win₁.
+pub const NO_RANK: u32 = u32::MAX;
+/// Strategy entry of a state with no WS action.
+pub const NO_ACTION: u32 = u32::MAX;
+
+/// The complete-information solution of a Büchi game.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// Win₁, the system's winning region.
+    pub win: StateSet,
+    /// Rank layer of every state ([`NO_RANK`] outside Win₁).
+    pub rank: Vec<u32>,
+    /// WS: the action id of every system state of Win₁ ([`NO_ACTION`] elsewhere).
+    pub strategy: Vec<u32>,
+    /// Edges whose target is in Win₁ (for system sources this is allow(q)).
+    pub allowed: StateSet,
+    /// Number of rank layers m + 1.
+    pub num_layers: u32,
+    /// Rounds of the outer fixed point.
+    pub iterations: u32,
+}
+
+impl Solution {
+    /// Is `q` in Win₁?
+    #[inline]
+    pub fn is_winning(&self, q: u32) -> bool {
+        self.win.contains(q as usize)
+    }
+
+    /// Does every initial state lie in Win₁?
+    pub fn initial_winning(&self, game: &Game) -> bool {
+        game.graph.initial.iter().all(|&q| self.is_winning(q))
+    }
+}
+
+/// Solve the Büchi game `game` for the system (see the module docs).
+pub fn solve_buchi(game: &Game) -> Solution {
+    let n = game.num_states();
+    let g = &game.graph.graph;
+    let mut z = StateSet::full(n);
+    let mut zc = n;
+    let mut iterations = 0;
+    loop {
+        iterations += 1;
+        let mut t = StateSet::new(n);
+        for q in game.accepting.iter() {
+            if !z.contains(q as usize) {
+                continue;
+            }
+            let ok = match game.owner(q) {
+                Player::System => g.edges(q).any(|e| z.contains(g.dst(e) as usize)),
+                Player::Environment => g.edges(q).all(|e| z.contains(g.dst(e) as usize)),
+            };
+            if ok {
+                t.insert(q as usize);
+            }
+        }
+        let y = attractor(game, Player::System, &t, &z).set;
+        let yc = y.count();
+        if yc == zc {
+            break;
+        }
+        let mut d = z.clone();
+        for q in y.iter() {
+            d.remove(q as usize);
+        }
+        let a = attractor(game, Player::Environment, &d, &z).set;
+        for q in a.iter() {
+            z.remove(q as usize);
+        }
+        zc = z.count();
+    }
+    let mut w0 = StateSet::new(n);
+    for q in game.accepting.iter() {
+        if z.contains(q as usize) {
+            w0.insert(q as usize);
+        }
+    }
+    let ranks = attractor(game, Player::System, &w0, &z);
+    debug_assert_eq!(ranks.set.count(), z.count());
+    let rank = ranks.layer;
+    let mut strategy = vec![NO_ACTION; n];
+    let mut allowed = StateSet::new(g.num_edges());
+    for q in 0..n as u32 {
+        let mut best: Option<(u32, u32)> = None;
+        for e in g.edges(q) {
+            let d = g.dst(e);
+            if z.contains(d as usize) {
+                allowed.insert(e);
+                if game.owner(q) == Player::System && z.contains(q as usize) {
+                    let r = rank[d as usize];
+                    if best.is_none_or(|(br, _)| r < br) {
+                        best = Some((r, g.action(e)));
+                    }
+                }
+            }
+        }
+        if let Some((_, a)) = best {
+            strategy[q as usize] = a;
+        }
+    }
+    Solution {
+        win: z,
+        rank,
+        strategy,
+        allowed,
+        num_layers: ranks.num_layers,
+        iterations,
+    }
+}

@@ -1,0 +1,53 @@
+//! The one mapping from core errors to Python exceptions (classes defined in
+//! `sensynth/errors.py`, so that they can also inherit the fitting built-in).
+
+use pyo3::prelude::*;
+use sensynth_core::Error;
+
+fn class_of(e: &Error) -> &'static str {
+    // Exhaustive on purpose: a new core variant must be given a class here.
+    match e {
+        Error::UnknownState { .. }
+        | Error::UnknownAction { .. }
+        | Error::DuplicateTransition { .. }
+        | Error::MixedObservation { .. }
+        | Error::EmptyInitial
+        | Error::LengthMismatch { .. } => "ModelError",
+        Error::UnknownProposition { .. }
+        | Error::NotDeterministic { .. }
+        | Error::NotBuchi { .. } => "SpecError",
+        Error::HoaParse { .. } => "FormatError",
+        Error::ImpossibleObservation { .. } => "ObservationError",
+        Error::BudgetExceeded { .. } => "BudgetError",
+        Error::InvalidArgument(_) => "InvalidArgumentError",
+    }
+}
+
+/// Convert a core error into the matching `sensynth.errors` exception.
+pub fn to_py(e: Error) -> PyErr {
+    Python::attach(|py| {
+        let msg = e.to_string();
+        match py
+            .import("sensynth.errors")
+            .and_then(|m| m.getattr(class_of(&e)))
+        {
+            Ok(cls) => match cls.call1((msg.clone(),)) {
+                Ok(inst) => PyErr::from_value(inst),
+                Err(err) => err,
+            },
+            Err(_) => pyo3::exceptions::PyValueError::new_err(msg),
+        }
+    })
+}
+
+/// `Result` extension: `.py()?` maps a core error.
+pub trait IntoPy<T> {
+    /// Map the error.
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> IntoPy<T> for sensynth_core::Result<T> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(to_py)
+    }
+}

@@ -1,0 +1,20 @@
+//! `sensynth._core`: thin PyO3 bindings of sensynth-core. Each binding converts its arguments,
+//! calls the core (with the GIL released for heavy work) and wraps the result.
+
+mod arrays;
+mod errors;
+mod game;
+mod solve;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<game::Arena>()?;
+    m.add_class::<game::Dba>()?;
+    m.add_class::<game::Game>()?;
+    m.add_class::<solve::Solution>()?;
+    m.add_function(wrap_pyfunction!(solve::solve_buchi, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,49 @@
+"""sensynth: reactive synthesis with active sensing under partial observation.
+
+The pipeline: build an :class:`Arena` (the paper's M), give an LTL task (translated by Spot to
+a deterministic Büchi automaton), build the product :class:`Game`, :func:`solve` it with
+complete information, then act on beliefs with a planner that senses only when it must.
+"""
+
+from . import errors
+from .errors import (
+    BudgetError,
+    DeadEndError,
+    FormatError,
+    InvalidArgumentError,
+    ModelError,
+    ObservationError,
+    SensynthError,
+    SpecError,
+)
+from .game import Arena, Game, Player, Sensor, SensorBank, product
+from .io import load, save
+from .ltl import Automaton, from_hoa, translate
+from .solve import Solution, solve
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Arena",
+    "Automaton",
+    "BudgetError",
+    "DeadEndError",
+    "FormatError",
+    "Game",
+    "InvalidArgumentError",
+    "ModelError",
+    "ObservationError",
+    "Player",
+    "Sensor",
+    "SensorBank",
+    "SensynthError",
+    "Solution",
+    "SpecError",
+    "errors",
+    "from_hoa",
+    "load",
+    "product",
+    "save",
+    "solve",
+    "translate",
+]

@@ -1,0 +1,287 @@
+"""The sensynth JSON format (see ``docs/formats.md``) and PGSolver export.
+
+A file is either an explicit Büchi game (``"kind": "game"``, states carry ``accepting``) or an
+arena with a specification (``"kind": "arena"``, states carry ``labels`` and the file has
+``"spec"`` (LTL) or ``"hoa"``), from which the product is built. Errors name the file and the
+JSON path of the offending entry; files are written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import FormatError, SensynthError
+from .game import Arena, Game, Player, Sensor, product
+from .ltl import from_hoa
+
+FORMAT = "sensynth-game"
+VERSION = 1
+
+
+def _fail(path: str, where: str, msg: str) -> FormatError:
+    return FormatError(f"{path}: {where}: {msg}")
+
+
+def _read(path: str | Path) -> tuple[str, dict[str, Any]]:
+    p = str(path)
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise FormatError(f"{p}: cannot read: {e.strerror}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise FormatError(f"{p}: line {e.lineno}, column {e.colno}: {e.msg}") from None
+    if not isinstance(doc, dict):
+        raise FormatError(f"{p}: the top level must be a JSON object")
+    if doc.get("format") != FORMAT:
+        raise _fail(p, "format", f"expected {FORMAT!r}, got {doc.get('format')!r}")
+    if doc.get("version") != VERSION:
+        raise _fail(p, "version", f"expected {VERSION}, got {doc.get('version')!r}")
+    if doc.get("kind") not in ("game", "arena"):
+        raise _fail(p, "kind", f"expected 'game' or 'arena', got {doc.get('kind')!r}")
+    return p, doc
+
+
+def _int(p: str, where: str, v: Any, n: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise _fail(p, where, f"expected an integer, got {v!r}")
+    if v < 0 or (n is not None and v >= n):
+        bound = f" (the file has {n} states)" if n is not None else ""
+        raise _fail(p, where, f"state {v} does not exist{bound}")
+    return v
+
+
+def _parse_common(p: str, doc: dict[str, Any]) -> dict[str, Any]:
+    states = doc.get("states")
+    if not isinstance(states, list) or not states:
+        raise _fail(p, "states", "expected a non-empty list of state objects")
+    n = len(states)
+    owner = np.zeros(n, dtype=np.uint8)
+    obs: list[int] = []
+    names: list[str] = []
+    for i, s in enumerate(states):
+        if not isinstance(s, dict):
+            raise _fail(p, f"states[{i}]", "expected an object")
+        o = s.get("owner")
+        if o not in (1, 2) or isinstance(o, bool):
+            raise _fail(
+                p, f"states[{i}].owner", f"must be 1 (system) or 2 (environment), got {o!r}"
+            )
+        owner[i] = o
+        ob = s.get("obs", i)
+        if isinstance(ob, bool) or not isinstance(ob, int) or ob < 0:
+            raise _fail(p, f"states[{i}].obs", f"expected a non-negative integer, got {ob!r}")
+        obs.append(ob)
+        nm = s.get("name", str(i))
+        names.append(str(nm))
+    initial = doc.get("initial")
+    if not isinstance(initial, list) or not initial:
+        raise _fail(p, "initial", "expected a non-empty list of state ids")
+    init = [_int(p, f"initial[{k}]", v, n) for k, v in enumerate(initial)]
+    trans = doc.get("transitions", [])
+    if not isinstance(trans, list):
+        raise _fail(p, "transitions", "expected a list of [src, action, dst]")
+    src, act, dst = [], [], []
+    sys_names: dict[str, None] = {}
+    env_names: dict[str, None] = {}
+    seen: set[tuple[int, str]] = set()
+    for k, t in enumerate(trans):
+        if not (isinstance(t, list) and len(t) == 3 and isinstance(t[1], str)):
+            raise _fail(p, f"transitions[{k}]", f'expected [src, "action", dst], got {t!r}')
+        a = _int(p, f"transitions[{k}][0]", t[0], n)
+        b = _int(p, f"transitions[{k}][2]", t[2], n)
+        if (a, t[1]) in seen:
+            raise _fail(
+                p, f"transitions[{k}]", f"state {a} has two transitions for action {t[1]!r}"
+            )
+        seen.add((a, t[1]))
+        (sys_names if owner[a] == Player.SYSTEM else env_names).setdefault(t[1])
+        src.append(a)
+        act.append(t[1])
+        dst.append(b)
+    sensors = []
+    for k, s in enumerate(doc.get("sensors", [])):
+        where = f"sensors[{k}]"
+        if not isinstance(s, dict) or not isinstance(s.get("name"), str):
+            raise _fail(p, where, "expected an object with a string 'name'")
+        true = s.get("true", [])
+        if not isinstance(true, list):
+            raise _fail(p, f"{where}.true", "expected a list of state ids")
+        t_ids = [_int(p, f"{where}.true[{j}]", v, n) for j, v in enumerate(true)]
+        en = s.get("enabled")
+        e_ids = None
+        if en is not None:
+            if not isinstance(en, list):
+                raise _fail(p, f"{where}.enabled", "expected a list of state ids")
+            e_ids = np.array(
+                [_int(p, f"{where}.enabled[{j}]", v, n) for j, v in enumerate(en)], dtype=np.int64
+            )
+        sensors.append(Sensor(s["name"], np.array(t_ids, dtype=np.int64), e_ids))
+    return {
+        "n": n,
+        "owner": owner,
+        "obs": np.array(obs, dtype=np.int64),
+        "names": names,
+        "initial": np.array(init, dtype=np.int64),
+        "src": np.array(src, dtype=np.int64),
+        "action": np.array(act, dtype=object),
+        "dst": np.array(dst, dtype=np.int64),
+        "sys_actions": list(sys_names),
+        "env_actions": list(env_names),
+        "sensors": sensors,
+        "states": states,
+    }
+
+
+def load_arena(path: str | Path) -> tuple[Arena, str | Any]:
+    """Read a ``kind: "arena"`` file: the arena and its spec (LTL string or Automaton)."""
+    p, doc = _read(path)
+    if doc["kind"] != "arena":
+        raise _fail(p, "kind", "expected 'arena'")
+    c = _parse_common(p, doc)
+    props: list[str] = list(doc.get("props", []))
+    lab_sets = []
+    for i, s in enumerate(c["states"]):
+        labels = s.get("labels", [])
+        if not isinstance(labels, list) or not all(isinstance(x, str) for x in labels):
+            raise _fail(p, f"states[{i}].labels", "expected a list of proposition names")
+        lab_sets.append(labels)
+        for x in labels:
+            if x not in props:
+                props.append(x)
+    lab = np.array([[q in ls for q in props] for ls in lab_sets], dtype=bool).reshape(
+        c["n"], len(props)
+    )
+    if "spec" in doc and "hoa" in doc:
+        raise _fail(p, "spec", "give either 'spec' or 'hoa', not both")
+    if "spec" in doc:
+        if not isinstance(doc["spec"], str):
+            raise _fail(p, "spec", "expected an LTL string")
+        spec: Any = doc["spec"]
+    elif "hoa" in doc:
+        spec = from_hoa(str(doc["hoa"]))
+    else:
+        raise _fail(p, "spec", "an arena file needs 'spec' (LTL) or 'hoa'")
+    try:
+        arena = Arena.from_arrays(
+            owner=c["owner"],
+            src=c["src"],
+            action=c["action"],
+            dst=c["dst"],
+            sys_actions=c["sys_actions"],
+            env_actions=c["env_actions"],
+            initial=c["initial"],
+            props=props,
+            labels=lab,
+            obs=c["obs"],
+            sensors=c["sensors"],
+            state_names=c["names"],
+        )
+    except SensynthError as e:
+        raise type(e)(f"{p}: {e}") from None
+    return arena, spec
+
+
+def load(path: str | Path, *, max_states: int | None = None) -> Game:
+    """Read a game file; for ``kind: "arena"`` build the product with its spec.
+
+    Raises:
+        FormatError: Malformed file (file and JSON path or line in the message).
+        ModelError: Inconsistent model.
+        SpecError: Bad specification.
+    """
+    p, doc = _read(path)
+    if doc["kind"] == "arena":
+        arena, spec = load_arena(path)
+        try:
+            return product(arena, spec, max_states=max_states)
+        except SensynthError as e:
+            raise type(e)(f"{p}: {e}") from None
+    c = _parse_common(p, doc)
+    acc = []
+    for i, s in enumerate(c["states"]):
+        a = s.get("accepting", False)
+        if not isinstance(a, bool):
+            raise _fail(p, f"states[{i}].accepting", f"expected true or false, got {a!r}")
+        acc.append(a)
+    try:
+        return Game.explicit(
+            owner=c["owner"],
+            accepting=np.array(acc, dtype=bool),
+            src=c["src"],
+            action=c["action"],
+            dst=c["dst"],
+            sys_actions=c["sys_actions"],
+            env_actions=c["env_actions"],
+            initial=c["initial"],
+            obs=c["obs"],
+            sensors=c["sensors"],
+            state_names=c["names"],
+        )
+    except SensynthError as e:
+        raise type(e)(f"{p}: {e}") from None
+
+
+def game_to_dict(game: Game) -> dict[str, Any]:
+    """The explicit ``kind: "game"`` document of a game (products included)."""
+    src, act, dst = game.edges()
+    owner = game.owner
+    sysn, envn = game.sys_actions, game.env_actions
+    states = [
+        {"owner": int(o), "obs": int(ob), "accepting": bool(a), "name": game.state_name(q)}
+        for q, (o, ob, a) in enumerate(
+            zip(owner.tolist(), game.obs.tolist(), game.accepting.tolist())
+        )
+    ]
+    trans = [
+        [s, (sysn if owner[s] == Player.SYSTEM else envn)[a], d]
+        for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist())
+    ]
+    sensors = []
+    for name in game.sensor_names:
+        en = game.sensor_enabled(name)
+        entry: dict[str, Any] = {
+            "name": name,
+            "true": np.flatnonzero(game.sensor_truth(name)).tolist(),
+        }
+        if not en.all():
+            entry["enabled"] = np.flatnonzero(en).tolist()
+        sensors.append(entry)
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "kind": "game",
+        "states": states,
+        "initial": game.initial.tolist(),
+        "transitions": trans,
+        "sensors": sensors,
+    }
+
+
+def write_json(doc: dict[str, Any], path: str | Path) -> None:
+    """Write JSON atomically (a temporary file renamed into place)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(doc, f)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save(game: Game, path: str | Path) -> None:
+    """Write ``game`` as an explicit ``kind: "game"`` file."""
+    write_json(game_to_dict(game), path)
+
+
+__all__ = ["game_to_dict", "load", "load_arena", "save", "write_json"]

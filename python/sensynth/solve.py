@@ -1,0 +1,105 @@
+"""The complete-information solution of a Büchi game.
+
+``solve(game)`` returns Win₁, the canonical rank layers W₀…W_m of the final attractor, a
+memoryless sure-winning strategy WS consistent with the ranks and allow(q) (the actions whose
+successor is in Win₁). See ``crates/sensynth-core/src/solve/buchi.rs`` for the algorithm.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from . import _core
+from .game import Game, Player
+
+
+class Solution:
+    """Win₁, ranks, WS and allow of a game, as numpy arrays with named lookups."""
+
+    def __init__(self, game: Game, core: _core.Solution) -> None:
+        self.game = game
+        self.core = core
+
+    @cached_property
+    def win(self) -> np.ndarray:
+        """Bool mask of Win₁."""
+        return np.asarray(self.core.win)
+
+    @cached_property
+    def rank(self) -> np.ndarray:
+        """Rank layer per state, -1 outside Win₁."""
+        return np.asarray(self.core.rank)
+
+    @cached_property
+    def strategy(self) -> np.ndarray:
+        """WS action id per state, -1 where undefined (environment states, outside Win₁)."""
+        return np.asarray(self.core.strategy)
+
+    @cached_property
+    def allowed(self) -> np.ndarray:
+        """Per edge (CSR order of ``game.edges()``): does it lead into Win₁?"""
+        return np.asarray(self.core.allowed)
+
+    @property
+    def num_layers(self) -> int:
+        """Number of rank layers m + 1."""
+        return int(self.core.num_layers)
+
+    @property
+    def initial_winning(self) -> bool:
+        """Is every initial state in Win₁?"""
+        return bool(np.all(self.win[self.game.initial]))
+
+    @property
+    def losing_initial(self) -> np.ndarray:
+        """Initial states outside Win₁."""
+        init = self.game.initial
+        return init[~self.win[init]]
+
+    def layers(self) -> list[np.ndarray]:
+        """W₀, …, W_m as arrays of state ids."""
+        order = np.argsort(self.rank, kind="stable")
+        r = self.rank[order]
+        keep = r >= 0
+        order, r = order[keep], r[keep]
+        bounds = np.searchsorted(r, np.arange(self.num_layers + 1))
+        return [order[bounds[i] : bounds[i + 1]] for i in range(self.num_layers)]
+
+    def strategy_name(self, q: int) -> str | None:
+        """Name of WS(q), or None."""
+        a = int(self.strategy[q])
+        return None if a < 0 else self.game.sys_actions[a]
+
+    def strategy_names(self) -> list[str | None]:
+        """WS action name per state (None where undefined)."""
+        names = self.game.sys_actions
+        return [None if a < 0 else names[a] for a in self.strategy.tolist()]
+
+    def allow(self, q: int) -> list[str]:
+        """Names of the system actions (allow(q)) at ``q`` whose successor is in Win₁."""
+        if self.game.owner[q] != Player.SYSTEM:
+            return []
+        lo, hi = int(self.game.offsets[q]), int(self.game.offsets[q + 1])
+        _, a, _ = self.game.edges()
+        names = self.game.sys_actions
+        return [names[a[e]] for e in range(lo, hi) if self.allowed[e]]
+
+    def verify(self) -> str | None:
+        """Independent check of the solution; None, or the first violated property."""
+        return self.core.verify(self.game.core)
+
+    def __repr__(self) -> str:
+        return (
+            f"Solution({int(self.win.sum())}/{self.game.num_states} winning, "
+            f"{self.num_layers} layers, initial_winning={self.initial_winning})"
+        )
+
+
+def solve(game: Game) -> Solution:
+    """Solve the Büchi game ``game`` with complete information (in Rust, GIL released)."""
+    return Solution(game, _core.solve_buchi(game.core))
+
+
+__all__ = ["Solution", "solve"]

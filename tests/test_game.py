@@ -1,0 +1,131 @@
+import numpy as np
+import pytest
+
+import sensynth as ss
+
+
+def small_arena(**kw):
+    # 0 (sys) -go-> 1 (env) -x-> 0, -y-> 2 (sys, labelled bad) -s-> 2
+    args = dict(
+        owner=[1, 2, 1],
+        src=[0, 0, 1, 1, 2],
+        action=["go", "stay", "x", "y", "s"],
+        dst=[1, 0, 0, 2, 2],
+        sys_actions=["go", "stay", "s"],
+        env_actions=["x", "y"],
+        initial=[0],
+        props=["a", "b"],
+        labels={"a": [1], "b": [2]},
+    )
+    args.update(kw)
+    return ss.Arena.from_arrays(**args)
+
+
+def test_hand_computed_product():
+    arena = small_arena()
+    aut = ss.translate("GF a", props=arena.props)
+    game = ss.product(arena, aut)
+    # Reachable pairs (s, h) with h' = δ(h, L(s')) computed by hand from the automaton.
+    expected = set()
+    h0 = aut.step(aut.initial, set())
+    frontier = [(0, h0)]
+    succ = {0: [1, 0], 1: [0, 2], 2: [2]}
+    lab = {0: set(), 1: {"a"}, 2: {"b"}}
+    while frontier:
+        s, h = frontier.pop()
+        if (s, h) in expected:
+            continue
+        expected.add((s, h))
+        for t in succ[s]:
+            frontier.append((t, aut.step(h, lab[t])))
+    got = set(zip(game.arena_state.tolist(), game.dba_state.tolist()))
+    assert got == expected
+    assert game.num_states == len(expected)
+    for q in range(game.num_states):
+        assert game.accepting[q] == aut.accepting[game.dba_state[q]]
+        assert game.owner[q] == arena.owner[game.arena_state[q]]
+    q0 = game.state_of(0)
+    assert game.initial.tolist() == [q0]
+    q1 = game.successor(q0, "go")
+    assert game.arena_state[q1] == 1
+    assert game.successor(q0, "s") is None
+
+
+def test_product_with_env_escape_is_losing():
+    sol = ss.solve(ss.product(small_arena(), "GF a & G !b"))
+    assert not sol.initial_winning
+    sol2 = ss.solve(ss.product(small_arena(), "GF a | GF b"))
+    assert sol2.initial_winning
+
+
+def test_from_successors_matches_from_arrays():
+    succ = {0: [("go", 1), ("stay", 0)], 1: [("x", 0), ("y", 2)], 2: [("s", 2)]}
+    arena = ss.Arena.from_successors(
+        [0],
+        lambda s: succ[s],
+        owner=lambda s: 2 if s == 1 else 1,
+        labels=lambda s: {1: ["a"], 2: ["b"]}.get(s, []),
+        props=["a", "b"],
+    )
+    ref = small_arena()
+    g1, g2 = ss.product(arena, "GF a & G !b"), ss.product(ref, "GF a & G !b")
+    assert g1.num_states == g2.num_states and g1.num_edges == g2.num_edges
+    assert np.array_equal(ss.solve(g1).win, ss.solve(g2).win)
+    assert arena.index_of(2) == 2
+
+
+def test_observations_from_observable_predicates():
+    arena = small_arena(observable=["b"])
+    # Turn + b: states 0 and 2 are both system states, b tells them apart.
+    assert len(set(arena.obs.tolist())) == 3
+    arena2 = small_arena(observable=[])
+    assert arena2.obs[0] == arena2.obs[2] != arena2.obs[1]
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        (dict(dst=[1, 0, 0, 7, 2]), "state 7 does not exist"),
+        (dict(action=["go", "go", "x", "y", "s"]), "two transitions for action 'go'"),
+        (dict(action=["go", "stay", "x", "y", "x"]), "'x' is not a declared system action"),
+        (dict(initial=[]), "initial states is empty"),
+        (dict(initial=[5]), "initial state: state 5 does not exist"),
+        (dict(obs=[0, 0, 1]), "observation 0 holds system state 0 and environment state 1"),
+        (dict(owner=[1, 3, 1]), "owner must be 1"),
+        (dict(labels={"c": [0]}), "'c' is not a declared proposition"),
+    ],
+)
+def test_bad_models_are_clear_errors(kw, match):
+    with pytest.raises(ss.ModelError, match=match):
+        small_arena(**kw)
+
+
+def test_unknown_proposition_in_product_and_budget():
+    arena = small_arena()
+    with pytest.raises(ss.SpecError, match="unknown proposition 'zz'.*known: a, b"):
+        ss.product(arena, "GF zz")
+    with pytest.raises(ss.BudgetError, match="product states"):
+        ss.product(arena, "GF a", max_states=1)
+
+
+def test_pgsolver_export(tmp_path):
+    game = ss.product(small_arena(), "GF a")
+    text = game.to_pgsolver()
+    lines = text.strip().splitlines()
+    assert lines[0] == f"parity {game.num_states + 1};"
+    assert len(lines) == game.num_states + 3
+    path = tmp_path / "g.pg"
+    game.to_pgsolver(path)
+    assert path.read_text() == text
+
+
+def test_pgsolver_agrees_with_spot():
+    import spot
+
+    game = ss.product(small_arena(), "GF a & G !b")
+    sol = ss.solve(game)
+    arena_ = spot.automaton(game.to_pgsolver())  # Spot reads PGSolver files
+    spot.solve_parity_game(arena_)
+    w = spot.get_state_winners(arena_)
+    q0 = int(game.initial[0])
+    assert bool(w[q0] == 0) == bool(sol.win[q0])

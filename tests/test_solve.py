@@ -1,0 +1,87 @@
+import numpy as np
+from hypothesis import given
+
+import sensynth as ss
+from reference import buchi_win, ranks, strategy_is_winning
+from strategies import ref_games, to_game
+
+
+@given(ref_games())
+def test_win_rank_strategy_match_reference(g):
+    game = to_game(g)
+    sol = ss.solve(game)
+    win = buchi_win(g)
+    assert set(np.flatnonzero(sol.win).tolist()) == win
+    ref_rank = ranks(g, win)
+    assert {q: int(r) for q, r in enumerate(sol.rank) if r >= 0} == ref_rank
+    assert all(sol.rank[q] == -1 for q in range(g.n) if q not in win)
+    ws = {q: sol.strategy_name(q) for q in win if g.owner[q] == 1}
+    assert strategy_is_winning(g, win, ws) is None
+    assert sol.verify() is None
+    # allow(q) is exactly the set of actions whose successor is winning.
+    for q in range(g.n):
+        if g.owner[q] == 1:
+            assert set(sol.allow(q)) == {a for a, t in g.succ[q].items() if t in win}
+    assert sol.initial_winning == all(q in win for q in g.initial)
+
+
+@given(ref_games())
+def test_rank_layers_property(g):
+    game = to_game(g)
+    sol = ss.solve(game)
+    for layer_index, layer in enumerate(sol.layers()):
+        for q in layer.tolist():
+            assert sol.rank[q] == layer_index
+            succ = [t for t in g.succ[q].values() if sol.win[t]]
+            if layer_index == 0:
+                assert q in g.accepting
+            elif g.owner[q] == 1:
+                assert min(sol.rank[t] for t in succ) == layer_index - 1
+            else:
+                assert all(sol.rank[t] < layer_index for t in succ)
+
+
+def test_dead_ends_lose_for_the_mover():
+    # 0: system dead end, 1: environment dead end, neither accepting.
+    game = ss.Game.explicit(
+        owner=[1, 2],
+        accepting=[False, False],
+        src=[],
+        action=[],
+        dst=[],
+        sys_actions=["a"],
+        env_actions=["x"],
+        initial=[0, 1],
+    )
+    sol = ss.solve(game)
+    assert sol.win.tolist() == [False, True]
+    assert sol.rank.tolist() == [-1, 1]
+    assert sol.verify() is None
+
+
+def test_verifier_catches_a_wrong_solution():
+    # The verifier is independent: feed it the solution of another game.
+    g1 = ss.Game.explicit(
+        owner=[1],
+        accepting=[True],
+        src=[0],
+        action=["a"],
+        dst=[0],
+        sys_actions=["a"],
+        env_actions=[],
+        initial=[0],
+    )
+    g2 = ss.Game.explicit(
+        owner=[1],
+        accepting=[False],
+        src=[0],
+        action=["a"],
+        dst=[0],
+        sys_actions=["a"],
+        env_actions=[],
+        initial=[0],
+    )
+    s1 = ss.solve(g1)
+    assert s1.win.tolist() == [True]
+    assert ss.solve(g2).win.tolist() == [False]
+    assert s1.core.verify(g2.core) is not None
