@@ -19,11 +19,14 @@ from .errors import (
 from .game import Arena, Game, Player, Sensor, SensorBank, product
 from .io import load, save
 from .ltl import Automaton, from_hoa, translate
+from .planner import Act, Planner, Sense
+from .sim import SimulationResult, simulate
 from .solve import Solution, solve
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Act",
     "Arena",
     "Automaton",
     "BudgetError",
@@ -33,10 +36,13 @@ __all__ = [
     "InvalidArgumentError",
     "ModelError",
     "ObservationError",
+    "Planner",
     "Player",
+    "Sense",
     "Sensor",
     "SensorBank",
     "SensynthError",
+    "SimulationResult",
     "Solution",
     "SpecError",
     "errors",
@@ -44,6 +50,7 @@ __all__ = [
     "load",
     "product",
     "save",
+    "simulate",
     "solve",
     "translate",
 ]

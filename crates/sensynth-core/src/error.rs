@@ -106,6 +106,12 @@ pub enum Error {
         /// The limit.
         limit: u64,
     },
+    /// A belief where neither f_P nor f_S is defined and allow(B) is empty: no fallback.
+    #[error("dead end at belief {belief:?}: no progress action, no sensing strategy, and allow(B) is empty")]
+    DeadEnd {
+        /// The belief (state ids).
+        belief: Vec<u32>,
+    },
     /// A call that makes no sense in the current state of an object, or a bad argument.
     #[error("{0}")]
     InvalidArgument(String),

@@ -7,10 +7,15 @@
 #![warn(missing_docs)]
 
 pub mod automaton;
+pub mod belief;
 pub mod error;
 pub mod game;
 pub mod io;
+pub mod planner;
 pub mod product;
+pub mod progress;
+pub mod sensing;
+pub mod sim;
 pub mod solve;
 pub mod stateset;
 pub mod verify;

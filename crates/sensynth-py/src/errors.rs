@@ -19,6 +19,7 @@ fn class_of(e: &Error) -> &'static str {
         Error::HoaParse { .. } => "FormatError",
         Error::ImpossibleObservation { .. } => "ObservationError",
         Error::BudgetExceeded { .. } => "BudgetError",
+        Error::DeadEnd { .. } => "DeadEndError",
         Error::InvalidArgument(_) => "InvalidArgumentError",
     }
 }

@@ -4,6 +4,7 @@
 mod arrays;
 mod errors;
 mod game;
+mod planner;
 mod solve;
 
 use pyo3::prelude::*;
@@ -14,6 +15,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<game::Dba>()?;
     m.add_class::<game::Game>()?;
     m.add_class::<solve::Solution>()?;
+    m.add_class::<planner::Planner>()?;
     m.add_function(wrap_pyfunction!(solve::solve_buchi, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -1,0 +1,230 @@
+//! The belief-based progress strategy f_P (the paper's Section III.A) and two relaxations.
+//!
+//! With allow(B) = ∩_{q∈B} allow(q):
+//! - [`ProgressMode::Paper`]: Progress(B) = ∪_{q∈B} WS(q); f_P(B) is uniform over Progress(B)
+//!   when B ⊆ Win₁ and Progress(B) ⊆ allow(B), undefined otherwise. The condition is pairwise
+//!   (WS(q) ∈ allow(q') for all q, q' ∈ B), so the beliefs where it holds are closed under
+//!   subsets.
+//! - [`ProgressMode::Rank`]: let lower(q) be the actions of allow(q) that lead to a lower rank
+//!   (all of allow(q) when rank(q) = 0). f_P(B) is uniform over ∪_q (lower(q) ∩ allow(B)),
+//!   defined when B ⊆ Win₁ and every q ∈ B has lower(q) ∩ allow(B) ≠ ∅. Defined wherever the
+//!   paper's mode is, so it never needs more sensing.
+//! - [`ProgressMode::Greedy`]: the smallest action of allow(B) ∩ ∩_q lower(q), taken
+//!   deterministically; defined when that set is non-empty.
+//!
+//! Why the almost-sure argument survives (docs/progress.md): in every mode each chosen action
+//! keeps every state of B inside Win₁, and for the true state q of rank i > 0 an action of the
+//! support lowers its rank with probability ≥ 1/|Σ₁| (Rank, Paper) or 1 (Greedy); environment
+//! moves never raise the rank outside W₀. So from anywhere in Win₁, W₀ ⊆ F is reached within
+//! m + 1 lucky choices with probability ≥ |Σ₁|^-(m+1) > 0, hence infinitely often a.s.
+
+use crate::error::{Error, Result};
+use crate::game::{Game, Player};
+use crate::solve::{Solution, NO_RANK};
+use crate::stateset::StateSet;
+
+/// Which progress strategy f_P to use.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum ProgressMode {
+    /// The paper's f_P: uniform over ∪ WS(q), defined when it lies in allow(B).
+    Paper,
+    /// Uniform over the allowed actions that lower some state's rank.
+    Rank,
+    /// One allowed action that lowers the rank of every state, deterministically.
+    Greedy,
+}
+
+impl ProgressMode {
+    /// All modes.
+    pub const ALL: [ProgressMode; 3] = [
+        ProgressMode::Paper,
+        ProgressMode::Rank,
+        ProgressMode::Greedy,
+    ];
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ProgressMode::Paper => "paper",
+            ProgressMode::Rank => "rank",
+            ProgressMode::Greedy => "greedy",
+        }
+    }
+
+    /// Parse a name.
+    pub fn parse(name: &str) -> Result<ProgressMode> {
+        match name {
+            "paper" => Ok(ProgressMode::Paper),
+            "rank" => Ok(ProgressMode::Rank),
+            "greedy" => Ok(ProgressMode::Greedy),
+            _ => Err(Error::invalid(format!(
+                "unknown progress mode '{name}' (known: paper, rank, greedy)"
+            ))),
+        }
+    }
+}
+
+/// Per-state action bitmasks derived from a [`Solution`], for O(|B|) evaluation of f_P.
+#[derive(Clone, Debug)]
+pub struct ProgressTables {
+    words: usize,
+    allow: Vec<u64>,
+    lower: Vec<u64>,
+    strategy: Vec<u32>,
+    win: StateSet,
+}
+
+impl ProgressTables {
+    /// Precompute allow(q), lower(q) and WS(q) for every state.
+    pub fn new(game: &Game, sol: &Solution) -> ProgressTables {
+        let n = game.num_states();
+        let words = game.graph.sys_actions.len().div_ceil(64).max(1);
+        let g = &game.graph.graph;
+        let mut allow = vec![0u64; n * words];
+        let mut lower = vec![0u64; n * words];
+        for q in 0..n as u32 {
+            if game.owner(q) != Player::System {
+                continue;
+            }
+            let rq = sol.rank[q as usize];
+            for e in g.edges(q) {
+                let d = g.dst(e) as usize;
+                if !sol.win.contains(d) {
+                    continue;
+                }
+                let a = g.action(e) as usize;
+                allow[q as usize * words + a / 64] |= 1 << (a % 64);
+                if rq != NO_RANK && (rq == 0 || sol.rank[d] < rq) {
+                    lower[q as usize * words + a / 64] |= 1 << (a % 64);
+                }
+            }
+        }
+        ProgressTables {
+            words,
+            allow,
+            lower,
+            strategy: sol.strategy.clone(),
+            win: sol.win.clone(),
+        }
+    }
+
+    /// Words per action bitmask.
+    pub fn words(&self) -> usize {
+        self.words
+    }
+
+    /// allow(q) as a bitmask row.
+    #[inline]
+    pub fn allow_row(&self, q: u32) -> &[u64] {
+        self.row(&self.allow, q)
+    }
+
+    /// lower(q) as a bitmask row.
+    #[inline]
+    pub fn lower_row(&self, q: u32) -> &[u64] {
+        self.row(&self.lower, q)
+    }
+
+    /// WS(q), `u32::MAX` where undefined.
+    #[inline]
+    pub fn ws(&self, q: u32) -> u32 {
+        self.strategy[q as usize]
+    }
+
+    /// Is q in Win₁?
+    #[inline]
+    pub fn is_winning(&self, q: u32) -> bool {
+        self.win.contains(q as usize)
+    }
+
+    #[inline]
+    fn row<'a>(&self, v: &'a [u64], q: u32) -> &'a [u64] {
+        &v[q as usize * self.words..(q as usize + 1) * self.words]
+    }
+
+    /// allow(B) as a bitmask, or None when B is empty.
+    fn allow_of(&self, belief: &[u32]) -> Vec<u64> {
+        let mut acc = vec![u64::MAX; self.words];
+        for &q in belief {
+            for (a, &w) in acc.iter_mut().zip(self.row(&self.allow, q)) {
+                *a &= w;
+            }
+        }
+        acc
+    }
+
+    /// allow(B) as sorted action ids.
+    pub fn allowed_actions(&self, belief: &[u32]) -> Vec<u32> {
+        bits_to_ids(&self.allow_of(belief))
+    }
+
+    /// Is f_P defined at B?
+    pub fn is_defined(&self, belief: &[u32], mode: ProgressMode) -> bool {
+        self.support(belief, mode).is_some()
+    }
+
+    /// The support of f_P(B) (the distribution is uniform over it), or None where undefined.
+    pub fn support(&self, belief: &[u32], mode: ProgressMode) -> Option<Vec<u32>> {
+        if belief.is_empty() || belief.iter().any(|&q| !self.win.contains(q as usize)) {
+            return None;
+        }
+        let allow = self.allow_of(belief);
+        let mut out = vec![0u64; self.words];
+        match mode {
+            ProgressMode::Paper => {
+                for &q in belief {
+                    let a = self.strategy[q as usize];
+                    if a == u32::MAX {
+                        return None;
+                    }
+                    let (w, b) = (a as usize / 64, a % 64);
+                    if (allow[w] >> b) & 1 == 0 {
+                        return None;
+                    }
+                    out[w] |= 1 << b;
+                }
+            }
+            ProgressMode::Rank => {
+                for &q in belief {
+                    let mut any = false;
+                    for ((o, &l), &a) in out.iter_mut().zip(self.row(&self.lower, q)).zip(&allow) {
+                        let m = l & a;
+                        any |= m != 0;
+                        *o |= m;
+                    }
+                    if !any {
+                        return None;
+                    }
+                }
+            }
+            ProgressMode::Greedy => {
+                out.copy_from_slice(&allow);
+                for &q in belief {
+                    for (o, &l) in out.iter_mut().zip(self.row(&self.lower, q)) {
+                        *o &= l;
+                    }
+                }
+                let first = bits_to_ids(&out).first().copied()?;
+                return Some(vec![first]);
+            }
+        }
+        let ids = bits_to_ids(&out);
+        if ids.is_empty() {
+            None
+        } else {
+            Some(ids)
+        }
+    }
+}
+
+fn bits_to_ids(words: &[u64]) -> Vec<u32> {
+    let mut v = Vec::new();
+    for (i, &w) in words.iter().enumerate() {
+        let mut w = w;
+        while w != 0 {
+            v.push(i as u32 * 64 + w.trailing_zeros());
+            w &= w - 1;
+        }
+    }
+    v
+}

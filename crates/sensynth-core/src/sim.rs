@@ -1,0 +1,242 @@
+//! The simulator: runs a [`Planner`] against an environment for N steps and records a trace.
+//!
+//! A step is one sensing action, one physical system action or one environment move, as in the
+//! paper. The true initial state is drawn uniformly from the initial states (or given); every
+//! random choice (initial state, environment, planner) comes from the seed, so the same seed
+//! gives the same trace (decision times aside).
+
+use crate::error::{Error, Result};
+use crate::game::{Game, Player};
+use crate::planner::{Decision, Planner};
+use crate::solve::Solution;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// Step kinds in a [`Trace`].
+pub mod kind {
+    /// A sensing action.
+    pub const SENSING: u8 = 0;
+    /// A physical system action.
+    pub const SYSTEM: u8 = 1;
+    /// An environment move.
+    pub const ENVIRONMENT: u8 = 2;
+}
+
+/// How the environment chooses its moves.
+pub trait Environment {
+    /// The environment action id to play at environment state `q`, or `None` to stop.
+    fn choose(&mut self, game: &Game, q: u32, rng: &mut ChaCha8Rng) -> Result<Option<u32>>;
+}
+
+/// Uniformly random among the enabled environment actions.
+pub struct UniformEnvironment;
+
+impl Environment for UniformEnvironment {
+    fn choose(&mut self, game: &Game, q: u32, rng: &mut ChaCha8Rng) -> Result<Option<u32>> {
+        let g = &game.graph.graph;
+        let r = g.edges(q);
+        if r.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(g.action(r.start + rng.random_range(0..r.len()))))
+    }
+}
+
+/// Greedy on a score per game state: moves to a successor of least score (for example the
+/// distance between the Wumpus and the robot), ties broken uniformly.
+pub struct GreedyEnvironment {
+    /// Score of every game state.
+    pub score: Vec<i64>,
+}
+
+impl Environment for GreedyEnvironment {
+    fn choose(&mut self, game: &Game, q: u32, rng: &mut ChaCha8Rng) -> Result<Option<u32>> {
+        let g = &game.graph.graph;
+        if self.score.len() != game.num_states() {
+            return Err(Error::LengthMismatch {
+                what: "environment score".into(),
+                expected: game.num_states(),
+                got: self.score.len(),
+            });
+        }
+        let best = g.edges(q).map(|e| self.score[g.dst(e) as usize]).min();
+        let Some(best) = best else { return Ok(None) };
+        let ties: Vec<usize> = g
+            .edges(q)
+            .filter(|&e| self.score[g.dst(e) as usize] == best)
+            .collect();
+        Ok(Some(g.action(ties[rng.random_range(0..ties.len())])))
+    }
+}
+
+/// A recorded run, one entry per step.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// Step kind ([`kind`]).
+    pub kind: Vec<u8>,
+    /// Sensor index for sensing steps, action id otherwise.
+    pub action: Vec<u32>,
+    /// Sensor answer (1/0) for sensing steps, -1 otherwise.
+    pub value: Vec<i8>,
+    /// Belief size after the step.
+    pub belief_size: Vec<u32>,
+    /// True state after the step.
+    pub state: Vec<u32>,
+    /// Is the true state after the step in F?
+    pub in_f: Vec<bool>,
+    /// Decision time in nanoseconds (0 for environment steps).
+    pub decision_ns: Vec<u64>,
+    /// Was the step the dead-end fallback?
+    pub fallback: Vec<bool>,
+    /// f_S's reported depth at the first sensing step of each sensing phase, with the
+    /// number of sensing steps that phase used: (reported, used).
+    pub sensing_phases: Vec<(u32, u32)>,
+    /// The true initial state.
+    pub initial_state: u32,
+    /// Why the run stopped before N steps, if it did.
+    pub stopped: Option<String>,
+}
+
+/// Run `planner` against `env` for `steps` steps.
+pub fn simulate(
+    game: &Game,
+    sol: &Solution,
+    planner: &mut Planner,
+    env: &mut dyn Environment,
+    steps: usize,
+    seed: u64,
+    initial_state: Option<u32>,
+) -> Result<Trace> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(1);
+    let init = &game.graph.initial;
+    let mut q = match initial_state {
+        Some(q) => {
+            if !init.contains(&q) {
+                return Err(Error::invalid(format!(
+                    "simulate(): state {q} is not an initial state"
+                )));
+            }
+            q
+        }
+        None => init[rng.random_range(0..init.len())],
+    };
+    planner.reset(game.graph.obs[q as usize], &sol.win)?;
+    let mut t = Trace {
+        initial_state: q,
+        ..Default::default()
+    };
+    let mut phase: Option<(u32, u32)> = None;
+    let g = &game.graph.graph;
+    while t.kind.len() < steps {
+        match game.owner(q) {
+            Player::System => {
+                let t0 = Instant::now();
+                let d = planner.decide();
+                let dt = t0.elapsed().as_nanos() as u64;
+                let d = match d {
+                    Ok(d) => d,
+                    Err(Error::DeadEnd { belief }) => {
+                        t.stopped =
+                            Some(format!("dead end with empty allow(B) at belief {belief:?}"));
+                        break;
+                    }
+                    Err(e) => return Err(e),
+                };
+                match d {
+                    Decision::Sense { sensor, depth } => {
+                        let v = game.sensors.is_true(sensor as usize, q);
+                        planner.sensed(sensor, v)?;
+                        let p = phase.get_or_insert((depth, 0));
+                        p.1 += 1;
+                        t.push(
+                            kind::SENSING,
+                            sensor,
+                            v as i8,
+                            planner.belief()?.len(),
+                            q,
+                            game,
+                            dt,
+                            false,
+                        );
+                    }
+                    Decision::Act { action, fallback } => {
+                        if let Some(p) = phase.take() {
+                            t.sensing_phases.push(p);
+                        }
+                        let Some(nq) = g.successor(q, action) else {
+                            t.stopped = Some(format!(
+                                "the fallback action {action} is not enabled at the true state {q}"
+                            ));
+                            break;
+                        };
+                        q = nq;
+                        planner.acted(action, game.graph.obs[q as usize])?;
+                        t.push(
+                            kind::SYSTEM,
+                            action,
+                            -1,
+                            planner.belief()?.len(),
+                            q,
+                            game,
+                            dt,
+                            fallback,
+                        );
+                    }
+                }
+            }
+            Player::Environment => {
+                let Some(a) = env.choose(game, q, &mut rng)? else {
+                    t.stopped = Some(format!("the environment has no move at state {q}"));
+                    break;
+                };
+                let Some(nq) = g.successor(q, a) else {
+                    return Err(Error::invalid(format!(
+                        "the environment chose action {a}, not enabled at state {q}"
+                    )));
+                };
+                q = nq;
+                planner.env_moved(game.graph.obs[q as usize])?;
+                t.push(
+                    kind::ENVIRONMENT,
+                    a,
+                    -1,
+                    planner.belief()?.len(),
+                    q,
+                    game,
+                    0,
+                    false,
+                );
+            }
+        }
+    }
+    if let Some(p) = phase.take() {
+        t.sensing_phases.push(p);
+    }
+    Ok(t)
+}
+
+impl Trace {
+    #[allow(clippy::too_many_arguments)]
+    fn push(&mut self, k: u8, a: u32, v: i8, bsize: usize, q: u32, game: &Game, ns: u64, fb: bool) {
+        self.kind.push(k);
+        self.action.push(a);
+        self.value.push(v);
+        self.belief_size.push(bsize as u32);
+        self.state.push(q);
+        self.in_f.push(game.accepting.contains(q as usize));
+        self.decision_ns.push(ns);
+        self.fallback.push(fb);
+    }
+
+    /// Number of steps.
+    pub fn len(&self) -> usize {
+        self.kind.len()
+    }
+
+    /// No steps?
+    pub fn is_empty(&self) -> bool {
+        self.kind.is_empty()
+    }
+}

@@ -1,0 +1,156 @@
+"""Simulation of the composite controller against an environment, in Rust.
+
+A step is one sensing action, one physical system action or one environment move (as in the
+paper). The environment is uniform random among its enabled moves (seeded), greedy on a score
+array (for example the Wumpus's distance to the robot: the adversarial heuristic of the
+gridworld), or a Python callable ``state -> action id | None``. Same seed, same trace.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .game import Game
+from .planner import DEFAULT_SENSING_BUDGET, Planner
+from .solve import Solution, solve
+
+SENSING, SYSTEM, ENVIRONMENT = 0, 1, 2
+KIND_NAMES = ("sensing", "system", "environment")
+
+
+@dataclass
+class SimulationResult:
+    """A trace as numpy arrays (one entry per step) with summary statistics.
+
+    Attributes:
+        kind: 0 sensing, 1 system action, 2 environment move.
+        action: Sensor index (sensing) or action id (in the mover's namespace).
+        value: Sensor answer (1/0), -1 for physical steps.
+        belief_size: Number of game states in the belief after the step.
+        state: True game state after the step.
+        in_f: True state after the step is accepting.
+        decision_ns: Decision time (ns) of sensing and system steps; 0 for the environment.
+        fallback: The step was the dead-end fallback.
+        sensing_phases: (depth f_S reported, sensing actions used) per sensing phase.
+        dead_ends: (belief, reason) per dead end met.
+        stopped: Why the run ended early, or None.
+    """
+
+    game: Game
+    kind: np.ndarray
+    action: np.ndarray
+    value: np.ndarray
+    belief_size: np.ndarray
+    state: np.ndarray
+    in_f: np.ndarray
+    decision_ns: np.ndarray
+    fallback: np.ndarray
+    sensing_phases: list[tuple[int, int]]
+    initial_state: int
+    dead_ends: list[tuple[list[int], str]] = field(default_factory=list)
+    stopped: str | None = None
+
+    @property
+    def steps(self) -> int:
+        """Number of steps."""
+        return len(self.kind)
+
+    def action_names(self) -> list[str]:
+        """Per step: sensor or action name."""
+        sens, sysn, envn = self.game.sensor_names, self.game.sys_actions, self.game.env_actions
+        names = (sens, sysn, envn)
+        return [names[k][a] for k, a in zip(self.kind.tolist(), self.action.tolist())]
+
+    def summary(self) -> dict[str, Any]:
+        """Totals: F visits (physical moves landing in F), sensing and physical actions,
+        belief sizes, decision times (sensing and system steps), dead ends.
+        """
+        phys = self.kind != SENSING
+        dec = self.decision_ns[self.kind != ENVIRONMENT]
+        return {
+            "steps": self.steps,
+            "f_visits": int(np.sum(self.in_f & phys)),
+            "sensing_actions": int(np.sum(self.kind == SENSING)),
+            "physical_actions": int(np.sum(self.kind == SYSTEM)),
+            "environment_moves": int(np.sum(self.kind == ENVIRONMENT)),
+            "max_belief": int(self.belief_size.max()) if self.steps else 0,
+            "mean_belief": float(self.belief_size.mean()) if self.steps else 0.0,
+            "mean_decision_us": float(dec.mean() / 1e3) if dec.size else 0.0,
+            "p99_decision_us": float(np.percentile(dec, 99) / 1e3) if dec.size else 0.0,
+            "dead_ends": len(self.dead_ends),
+            "fallback_actions": int(self.fallback.sum()),
+            "max_sensing_depth": max((d for d, _ in self.sensing_phases), default=0),
+            "stopped": self.stopped,
+        }
+
+    def table(self) -> dict[str, np.ndarray]:
+        """The trace as a dict of columns."""
+        return {
+            "kind": self.kind,
+            "action": self.action,
+            "value": self.value,
+            "belief_size": self.belief_size,
+            "state": self.state,
+            "in_f": self.in_f,
+            "decision_ns": self.decision_ns,
+            "fallback": self.fallback,
+        }
+
+
+def simulate(
+    game: Game,
+    solution: Solution | None = None,
+    *,
+    steps: int = 1000,
+    seed: int = 0,
+    mode: str = "paper",
+    env: str | np.ndarray | Callable[[int], int | None] = "uniform",
+    initial_state: int | None = None,
+    sensing_budget: int = DEFAULT_SENSING_BUDGET,
+    planner: Planner | None = None,
+) -> SimulationResult:
+    """Run the composite controller for ``steps`` steps.
+
+    Args:
+        game: The game.
+        solution: Its solution (computed if omitted).
+        steps: Number of steps.
+        seed: Seed for the initial state, the environment and the planner.
+        mode: Progress mode (``"paper"``, ``"rank"``, ``"greedy"``).
+        env: ``"uniform"``, an int score per game state (greedy: least score first), or a
+            callable ``state -> action id | None``.
+        initial_state: The true initial state (default: drawn from the initial states).
+        sensing_budget: Node budget of one sensing search.
+        planner: Reuse a planner (and its sensing cache); its mode and seed are kept.
+
+    Raises:
+        InvalidArgumentError: The initial belief holds states outside Win₁ (named).
+    """
+    sol = solution if solution is not None else solve(game)
+    p = planner or Planner(game, sol, mode=mode, seed=seed, sensing_budget=sensing_budget)
+    env_arg: Any = env
+    if isinstance(env, np.ndarray):
+        env_arg = np.ascontiguousarray(env, dtype=np.int64)
+    raw = p.core.simulate(steps, seed, env_arg, initial_state)
+    return SimulationResult(
+        game=game,
+        kind=np.asarray(raw["kind"]),
+        action=np.asarray(raw["action"]),
+        value=np.asarray(raw["value"]),
+        belief_size=np.asarray(raw["belief_size"]),
+        state=np.asarray(raw["state"]),
+        in_f=np.asarray(raw["in_f"]),
+        decision_ns=np.asarray(raw["decision_ns"]),
+        fallback=np.asarray(raw["fallback"]),
+        sensing_phases=[(int(a), int(b)) for a, b in raw["sensing_phases"]],
+        initial_state=int(raw["initial_state"]),
+        dead_ends=p.dead_ends,
+        stopped=raw["stopped"],
+    )
+
+
+__all__ = ["ENVIRONMENT", "KIND_NAMES", "SENSING", "SYSTEM", "SimulationResult", "simulate"]
