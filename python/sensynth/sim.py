@@ -66,8 +66,10 @@ class SimulationResult:
         return [names[k][a] for k, a in zip(self.kind.tolist(), self.action.tolist())]
 
     def summary(self) -> dict[str, Any]:
-        """Totals: F visits (physical moves landing in F), sensing and physical actions,
-        belief sizes, decision times (sensing and system steps), dead ends.
+        """Totals of the run.
+
+        F visits count physical moves landing in F; decision times cover sensing and system
+        steps.
         """
         phys = self.kind != SENSING
         dec = self.decision_ns[self.kind != ENVIRONMENT]
