@@ -107,3 +107,76 @@ def strategy_is_winning(g: RefGame, win: set[int], ws: dict[int, str]) -> str | 
                 color[nxt] = 1
                 stack.append((nxt, iter(edges[nxt])))
     return None
+
+
+def fp_defined(mode: str, belief: list[int], win, rank, ws, allow) -> bool:
+    """f_P definedness from the definitions.
+
+    win: set; rank: dict; ws: dict q -> action; allow: dict q -> set of actions; for the rank
+    modes lower(q) is computed from ``succ_rank``: dict q -> {action: rank of successor}.
+    """
+    if not belief or any(q not in win for q in belief):
+        return False
+    allow_b = set.intersection(*(set(allow[q]) for q in belief))
+    if mode == "paper":
+        return all(ws.get(q) in allow_b for q in belief)
+    raise ValueError(mode)
+
+
+def fp_defined_rank(mode: str, belief, win, rank, allow, succ_rank) -> bool:
+    if not belief or any(q not in win for q in belief):
+        return False
+    allow_b = set.intersection(*(set(allow[q]) for q in belief))
+
+    def lower(q):
+        return {a for a in allow[q] if rank[q] == 0 or succ_rank[q][a] < rank[q]}
+
+    if mode == "rank":
+        return all(lower(q) & allow_b for q in belief)
+    if mode == "greedy":
+        common = set(allow_b)
+        for q in belief:
+            common &= lower(q)
+        return bool(common)
+    raise ValueError(mode)
+
+
+def sensing_depth_by_tree(belief, sensors, reach) -> int | None:
+    """The paper's construction, literally: build BRTree(B) as a tree (no sharing), then the
+    attractor X0 = Reach, X_{i+1} = X_i ∪ {B | ∃a all children under a in X_i}.
+
+    sensors: list of (truth set, enabled set); reach: belief (frozenset) -> bool.
+    Returns the least i with the root in X_i, or None.
+    """
+    nodes: list[frozenset] = []
+    children: list[dict[int, list[int]]] = []
+
+    def build(b: frozenset) -> int:
+        k = len(nodes)
+        nodes.append(b)
+        children.append({})
+        if reach(b):
+            return k
+        for a, (truth, enabled) in enumerate(sensors):
+            if not b <= enabled:
+                continue
+            b1, b2 = b & truth, b - truth
+            if b1 and b2:
+                children[k][a] = [build(b1), build(b2)]
+        return k
+
+    root = build(frozenset(belief))
+    x = {k for k, b in enumerate(nodes) if reach(b)}
+    i = 0
+    while True:
+        if root in x:
+            return i
+        new = {
+            k
+            for k in range(len(nodes))
+            if k not in x and any(all(c in x for c in cs) for cs in children[k].values())
+        }
+        if not new:
+            return None
+        x |= new
+        i += 1

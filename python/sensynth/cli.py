@@ -73,6 +73,126 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _phase_factory(enabled: bool):  # noqa: ANN202 - returns a context-manager factory
+    """Spinners with elapsed time on stderr, one per phase (only on a terminal)."""
+    if not enabled or not sys.stderr.isatty():
+        return None
+    from rich.console import Console
+
+    con = Console(stderr=True)
+
+    def phase(name: str):  # noqa: ANN202
+        return con.status(f"{name}...", spinner="dots")
+
+    return phase
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}" if abs(v) < 1000 else f"{v:,.0f}"
+    return str(v)
+
+
+ROWS = [
+    ("states", "product states"),
+    ("edges", "product edges"),
+    ("build_s", "product build (s)"),
+    ("solve_s", "Büchi solve (s)"),
+    ("initial_winning", "initial belief winning"),
+    ("steps", "steps"),
+    ("f_visits", "visits to F"),
+    ("sensing_actions", "sensing actions"),
+    ("physical_actions", "physical actions"),
+    ("environment_moves", "environment moves"),
+    ("max_belief", "max belief (game states)"),
+    ("mean_belief", "mean belief (game states)"),
+    ("max_belief_cells", "max belief (Wumpus cells)"),
+    ("mean_decision_us", "mean decision (µs)"),
+    ("p99_decision_us", "p99 decision (µs)"),
+    ("max_sensing_depth", "max sensing depth"),
+    ("dead_ends", "dead ends"),
+]
+
+
+def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
+    from .gridworld import experiment
+
+    scenario = scenario.with_options(steps=args.steps, seed=args.seed, mode=args.mode, env=args.env)
+    result = experiment.run(scenario, phase=_phase_factory(not args.json))
+    fig = result.figures()
+    if args.plot:
+        from .plot import plot_belief
+
+        plot_belief(
+            result.sim,
+            args.plot,
+            values=result.belief_cells(),
+            ylabel="possible Wumpus cells",
+            title=f"{scenario.name}: belief over the first 100 steps (mode {scenario.mode})",
+        )
+    if args.gif:
+        from .gridworld.render import write_gif
+
+        write_gif(result, args.gif, steps=args.gif_steps)
+    if args.json:
+        print(json.dumps(fig))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console()
+    t = Table(
+        title=f"{scenario.name}: {scenario.task}  (mode {scenario.mode}, env {scenario.env}, seed {scenario.seed})"
+    )
+    t.add_column("figure")
+    t.add_column("sensynth", justify="right")
+    t.add_column("paper", justify="right")
+    for key, label in ROWS:
+        t.add_row(label, _fmt(fig.get(key)), _fmt(experiment.PAPER.get(key)))
+    con.print(t)
+    if fig["dead_ends"]:
+        con.print(
+            f"[yellow]{fig['dead_ends']} dead ends:[/] beliefs where neither f_P nor f_S is "
+            "defined (Assumption 1 fails); the planner fell back to a random allowed action."
+        )
+    if fig["stopped"]:
+        con.print(f"[yellow]stopped early:[/] {fig['stopped']}")
+    if args.plot:
+        con.print(f"belief plot written to {args.plot}")
+    if args.gif:
+        con.print(f"animation written to {args.gif}")
+    return 0
+
+
+def _cmd_wumpus(args: argparse.Namespace) -> int:
+    from .gridworld import Scenario
+
+    return _cmd_experiment(args, Scenario.default(args.size))
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .gridworld import Scenario
+
+    return _cmd_experiment(args, Scenario.load(args.scenario))
+
+
+def _experiment_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--steps", type=int, default=None, help="steps to simulate (default: scenario)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: scenario)")
+    p.add_argument(
+        "--mode", choices=["paper", "rank", "greedy"], default=None, help="progress mode"
+    )
+    p.add_argument("--env", choices=["uniform", "adversarial"], default=None, help="Wumpus policy")
+    p.add_argument("--plot", metavar="FILE.png", help="belief size over the first 100 steps")
+    p.add_argument("--gif", metavar="FILE.gif", help="animation of the run")
+    p.add_argument("--gif-steps", type=int, default=100, help="steps in the animation")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``sensynth`` command."""
     p = argparse.ArgumentParser(
@@ -86,6 +206,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--pgsolver", metavar="OUT", help="also export the game in PGSolver format")
     s.add_argument("--max-states", type=int, default=None, help="product state budget")
     s.set_defaults(func=_cmd_solve)
+    w = sub.add_parser("wumpus", help="the paper's Wumpus experiment (default scenario)")
+    w.add_argument("--size", type=int, default=7, help="grid size N (N×N)")
+    _experiment_options(w)
+    w.set_defaults(func=_cmd_wumpus)
+    r = sub.add_parser("run", help="run a gridworld scenario file (TOML)")
+    r.add_argument("scenario")
+    _experiment_options(r)
+    r.set_defaults(func=_cmd_run)
     return p
 
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InvalidArgumentError
 from .game import Game
 from .planner import DEFAULT_SENSING_BUDGET, Planner
 from .solve import Solution, solve
@@ -53,6 +54,21 @@ class SimulationResult:
     initial_state: int
     dead_ends: list[tuple[list[int], str]] = field(default_factory=list)
     stopped: str | None = None
+    belief_offsets: np.ndarray | None = None
+    belief_states: np.ndarray | None = None
+
+    def belief(self, step: int) -> np.ndarray:
+        """The belief after ``step`` (needs ``record_beliefs=True``); -1 is the initial one."""
+        if (
+            self.belief_offsets is None
+            or self.belief_states is None
+            or len(self.belief_offsets) == 0
+        ):
+            raise InvalidArgumentError("belief(): run simulate(..., record_beliefs=True)")
+        if step < 0:
+            raise InvalidArgumentError("belief(): the initial belief is not recorded")
+        lo, hi = int(self.belief_offsets[step]), int(self.belief_offsets[step + 1])
+        return self.belief_states[lo:hi]
 
     @property
     def steps(self) -> int:
@@ -114,6 +130,7 @@ def simulate(
     initial_state: int | None = None,
     sensing_budget: int = DEFAULT_SENSING_BUDGET,
     planner: Planner | None = None,
+    record_beliefs: bool = False,
 ) -> SimulationResult:
     """Run the composite controller for ``steps`` steps.
 
@@ -128,6 +145,7 @@ def simulate(
         initial_state: The true initial state (default: drawn from the initial states).
         sensing_budget: Node budget of one sensing search.
         planner: Reuse a planner (and its sensing cache); its mode and seed are kept.
+        record_beliefs: Keep the belief after every step (see :meth:`SimulationResult.belief`).
 
     Raises:
         InvalidArgumentError: The initial belief holds states outside Win₁ (named).
@@ -137,7 +155,7 @@ def simulate(
     env_arg: Any = env
     if isinstance(env, np.ndarray):
         env_arg = np.ascontiguousarray(env, dtype=np.int64)
-    raw = p.core.simulate(steps, seed, env_arg, initial_state)
+    raw = p.core.simulate(steps, seed, env_arg, initial_state, record_beliefs)
     return SimulationResult(
         game=game,
         kind=np.asarray(raw["kind"]),
@@ -152,6 +170,8 @@ def simulate(
         initial_state=int(raw["initial_state"]),
         dead_ends=p.dead_ends,
         stopped=raw["stopped"],
+        belief_offsets=np.asarray(raw["belief_offsets"]) if record_beliefs else None,
+        belief_states=np.asarray(raw["belief_states"]) if record_beliefs else None,
     )
 
 

@@ -92,6 +92,11 @@ pub struct Trace {
     /// f_S's reported depth at the first sensing step of each sensing phase, with the
     /// number of sensing steps that phase used: (reported, used).
     pub sensing_phases: Vec<(u32, u32)>,
+    /// With belief recording: the belief after step i is
+    /// `belief_states[belief_offsets[i]..belief_offsets[i+1]]`.
+    pub belief_offsets: Vec<u64>,
+    /// Recorded belief states (see `belief_offsets`).
+    pub belief_states: Vec<u32>,
     /// The true initial state.
     pub initial_state: u32,
     /// Why the run stopped before N steps, if it did.
@@ -107,6 +112,7 @@ pub fn simulate(
     steps: usize,
     seed: u64,
     initial_state: Option<u32>,
+    record_beliefs: bool,
 ) -> Result<Trace> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(1);
@@ -127,6 +133,9 @@ pub fn simulate(
         initial_state: q,
         ..Default::default()
     };
+    if record_beliefs {
+        t.belief_offsets.push(0);
+    }
     let mut phase: Option<(u32, u32)> = None;
     let g = &game.graph.graph;
     while t.kind.len() < steps {
@@ -160,6 +169,7 @@ pub fn simulate(
                             dt,
                             false,
                         );
+                        t.record(planner, record_beliefs)?;
                     }
                     Decision::Act { action, fallback } => {
                         if let Some(p) = phase.take() {
@@ -183,6 +193,7 @@ pub fn simulate(
                             dt,
                             fallback,
                         );
+                        t.record(planner, record_beliefs)?;
                     }
                 }
             }
@@ -208,6 +219,7 @@ pub fn simulate(
                     0,
                     false,
                 );
+                t.record(planner, record_beliefs)?;
             }
         }
     }
@@ -228,6 +240,15 @@ impl Trace {
         self.in_f.push(game.accepting.contains(q as usize));
         self.decision_ns.push(ns);
         self.fallback.push(fb);
+    }
+
+    fn record(&mut self, planner: &Planner, on: bool) -> Result<()> {
+        if on {
+            self.belief_states
+                .extend_from_slice(planner.belief()?.states());
+            self.belief_offsets.push(self.belief_states.len() as u64);
+        }
+        Ok(())
     }
 
     /// Number of steps.

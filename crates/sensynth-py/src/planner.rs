@@ -215,7 +215,7 @@ impl Planner {
 
     /// Run the simulator; `env` is "uniform", a score array (greedy, least score first) or a
     /// callable `state -> action id | None`. Returns a dict of numpy arrays.
-    #[pyo3(signature = (steps, seed, env, initial_state=None))]
+    #[pyo3(signature = (steps, seed, env, initial_state=None, record_beliefs=false))]
     fn simulate<'py>(
         &mut self,
         py: Python<'py>,
@@ -223,6 +223,7 @@ impl Planner {
         seed: u64,
         env: Bound<'py, PyAny>,
         initial_state: Option<u32>,
+        record_beliefs: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let game = self.inner.game().clone();
         let sol = self.sol.clone();
@@ -231,14 +232,14 @@ impl Planner {
                 return Err(Error::invalid(format!("simulate(): unknown environment '{s}' (use 'uniform', a score array or a callable)"))).py();
             }
             let planner = &mut self.inner;
-            py.detach(move || sim::simulate(&game, &sol, planner, &mut UniformEnvironment, steps, seed, initial_state))
+            py.detach(move || sim::simulate(&game, &sol, planner, &mut UniformEnvironment, steps, seed, initial_state, record_beliefs))
         } else if let Ok(arr) = env.extract::<PyReadonlyArray1<'_, i64>>() {
             let score = slice(&arr, "environment score")?.to_vec();
             let planner = &mut self.inner;
-            py.detach(move || sim::simulate(&game, &sol, planner, &mut GreedyEnvironment { score }, steps, seed, initial_state))
+            py.detach(move || sim::simulate(&game, &sol, planner, &mut GreedyEnvironment { score }, steps, seed, initial_state, record_beliefs))
         } else if env.is_callable() {
             let mut cb = CallbackEnvironment { f: env.unbind() };
-            sim::simulate(&game, &sol, &mut self.inner, &mut cb, steps, seed, initial_state)
+            sim::simulate(&game, &sol, &mut self.inner, &mut cb, steps, seed, initial_state, record_beliefs)
         } else {
             return Err(Error::invalid("simulate(): env must be 'uniform', an int64 score array or a callable")).py();
         }
@@ -254,6 +255,11 @@ impl Planner {
         d.set_item("fallback", PyArray1::from_vec(py, trace.fallback))?;
         d.set_item("sensing_phases", trace.sensing_phases)?;
         d.set_item("initial_state", trace.initial_state)?;
+        d.set_item(
+            "belief_offsets",
+            PyArray1::from_vec(py, trace.belief_offsets),
+        )?;
+        d.set_item("belief_states", PyArray1::from_vec(py, trace.belief_states))?;
         d.set_item("stopped", trace.stopped)?;
         Ok(d)
     }

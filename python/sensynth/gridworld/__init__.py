@@ -1,5 +1,6 @@
-"""The Wumpus gridworld domain: model, scenarios and rendering."""
+"""The Wumpus gridworld domain: model, scenarios, experiments and rendering."""
 
 from .domain import ROBOT_MOVES, WUMPUS_MOVES, Gridworld, Wumpus
+from .scenario import Scenario
 
-__all__ = ["ROBOT_MOVES", "WUMPUS_MOVES", "Gridworld", "Wumpus"]
+__all__ = ["ROBOT_MOVES", "WUMPUS_MOVES", "Gridworld", "Scenario", "Wumpus"]
