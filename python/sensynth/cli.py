@@ -115,6 +115,7 @@ ROWS = [
     ("p99_decision_us", "p99 decision (µs)"),
     ("max_sensing_depth", "max sensing depth"),
     ("dead_ends", "dead ends"),
+    ("crashes", "crashes"),
 ]
 
 
@@ -145,9 +146,8 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     from rich.table import Table
 
     con = Console()
-    t = Table(
-        title=f"{scenario.name}: {scenario.task}  (mode {scenario.mode}, env {scenario.env}, seed {scenario.seed})"
-    )
+    run_info = f"mode {scenario.mode}, env {scenario.env}, seed {scenario.seed}"
+    t = Table(title=f"{scenario.name}: {scenario.task}  ({run_info})")
     t.add_column("figure")
     t.add_column("sensynth", justify="right")
     t.add_column("paper", justify="right")

@@ -103,17 +103,33 @@ pub struct Trace {
     pub stopped: Option<String>,
 }
 
-/// Run `planner` against `env` for `steps` steps.
+/// Options of one simulation run.
+#[derive(Clone, Debug, Default)]
+pub struct SimOptions {
+    /// Number of steps.
+    pub steps: usize,
+    /// Seed of the initial-state draw and the environment (the planner has its own seed).
+    pub seed: u64,
+    /// The true initial state (default: drawn uniformly from the initial states).
+    pub initial_state: Option<u32>,
+    /// Record the belief after every step.
+    pub record_beliefs: bool,
+}
+
+/// Run `planner` against `env` as `opts` says.
 pub fn simulate(
     game: &Game,
     sol: &Solution,
     planner: &mut Planner,
     env: &mut dyn Environment,
-    steps: usize,
-    seed: u64,
-    initial_state: Option<u32>,
-    record_beliefs: bool,
+    opts: &SimOptions,
 ) -> Result<Trace> {
+    let SimOptions {
+        steps,
+        seed,
+        initial_state,
+        record_beliefs,
+    } = *opts;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(1);
     let init = &game.graph.initial;

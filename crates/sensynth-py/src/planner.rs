@@ -12,7 +12,7 @@ use sensynth_core::belief::Belief;
 use sensynth_core::planner::{DeadEndReason, Decision};
 use sensynth_core::progress::ProgressMode;
 use sensynth_core::sensing::SensingAnswer;
-use sensynth_core::sim::{self, Environment, GreedyEnvironment, UniformEnvironment};
+use sensynth_core::sim::{self, Environment, GreedyEnvironment, SimOptions, UniformEnvironment};
 use sensynth_core::Error;
 use std::sync::Arc;
 
@@ -227,19 +227,25 @@ impl Planner {
     ) -> PyResult<Bound<'py, PyDict>> {
         let game = self.inner.game().clone();
         let sol = self.sol.clone();
+        let opts = SimOptions {
+            steps,
+            seed,
+            initial_state,
+            record_beliefs,
+        };
         let trace = if let Ok(s) = env.extract::<String>() {
             if s != "uniform" {
                 return Err(Error::invalid(format!("simulate(): unknown environment '{s}' (use 'uniform', a score array or a callable)"))).py();
             }
             let planner = &mut self.inner;
-            py.detach(move || sim::simulate(&game, &sol, planner, &mut UniformEnvironment, steps, seed, initial_state, record_beliefs))
+            py.detach(move || sim::simulate(&game, &sol, planner, &mut UniformEnvironment, &opts))
         } else if let Ok(arr) = env.extract::<PyReadonlyArray1<'_, i64>>() {
             let score = slice(&arr, "environment score")?.to_vec();
             let planner = &mut self.inner;
-            py.detach(move || sim::simulate(&game, &sol, planner, &mut GreedyEnvironment { score }, steps, seed, initial_state, record_beliefs))
+            py.detach(move || sim::simulate(&game, &sol, planner, &mut GreedyEnvironment { score }, &opts))
         } else if env.is_callable() {
             let mut cb = CallbackEnvironment { f: env.unbind() };
-            sim::simulate(&game, &sol, &mut self.inner, &mut cb, steps, seed, initial_state, record_beliefs)
+            sim::simulate(&game, &sol, &mut self.inner, &mut cb, &opts)
         } else {
             return Err(Error::invalid("simulate(): env must be 'uniform', an int64 score array or a callable")).py();
         }

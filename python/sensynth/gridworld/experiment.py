@@ -57,6 +57,12 @@ class ExperimentResult:
             out[i] = len(world.belief_cells(arena_state[self.sim.belief(i)]))
         return out
 
+    def crashes(self) -> int:
+        """Steps after which the robot shares a cell with a Wumpus."""
+        arena = self.scenario.arena
+        crash = arena.labels[:, arena.props.index("crash")]
+        return int(crash[self.game.arena_state[self.sim.state]].sum())
+
     def figures(self) -> dict[str, Any]:
         """The reported figures (the keys of ``sensynth wumpus --json``)."""
         s = self.sim.summary()
@@ -83,6 +89,7 @@ class ExperimentResult:
             "mean_decision_us": s["mean_decision_us"],
             "p99_decision_us": s["p99_decision_us"],
             "dead_ends": s["dead_ends"],
+            "crashes": self.crashes(),
             "fallback_actions": s["fallback_actions"],
             "max_sensing_depth": s["max_sensing_depth"],
             "stopped": s["stopped"],

@@ -1,5 +1,7 @@
-"""Drawing the gridworld: a frame per step (grid, regions, robot, true Wumpus, belief cells
-shaded, the sensing query and its answer), and animated GIFs of a run.
+"""Drawing the gridworld and animating runs.
+
+A frame shows the grid, regions, robot, true Wumpus, the belief's cells shaded, and the
+sensing query with its answer.
 """
 
 from __future__ import annotations

@@ -93,8 +93,9 @@ class Scenario:
                 f"{self._where('run.mode')}: unknown mode {self.mode!r} (known: {', '.join(MODES)})"
             )
         if self.env not in ENVS:
+            known = ", ".join(ENVS)
             raise FormatError(
-                f"{self._where('run.env')}: unknown environment {self.env!r} (known: {', '.join(ENVS)})"
+                f"{self._where('run.env')}: unknown environment {self.env!r} (known: {known})"
             )
         if self.steps < 0:
             raise FormatError(f"{self._where('run.steps')}: must be non-negative")
