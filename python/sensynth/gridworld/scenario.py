@@ -188,16 +188,19 @@ class Scenario:
         )
 
     @classmethod
-    def default(cls, size: int = 7) -> Scenario:
+    def default(cls, size: int = 7, *, region: str = "ring") -> Scenario:
         """The default scenario (the paper's 7×7 reconstruction), scaled to ``size``.
 
-        For ``size`` N the Wumpus ring is the border of the square from ``a`` to ``N-1-a``
-        with ``a = max(1, N // 4)``, r2 is the centre room's middle, r1 and r3 the
-        north-west and south-east corners.
+        For ``size`` N the Wumpus roams the square from ``a`` to ``N-1-a`` with
+        ``a = max(1, N // 4)``: its border (``region="ring"``, the default layout), the whole
+        square (``"square"``, about N/2 × N/2) or every cell but the goals (``"full"``). r2 is
+        the middle of the square, r1 and r3 the north-west and south-east corners.
         """
         text = resources.files("sensynth.gridworld").joinpath("scenarios/wumpus7.toml").read_text()
         sc = cls.from_dict(tomllib.loads(text), source="wumpus7.toml")
-        if size == 7:
+        if region not in ("ring", "square", "full"):
+            raise ModelError(f"default scenario: unknown region {region!r} (ring, square, full)")
+        if size == 7 and region == "ring":
             return sc
         if size < 5:
             raise ModelError(f"default scenario: size {size} is too small (at least 5)")
@@ -205,7 +208,10 @@ class Scenario:
         b = size - 1 - a
         m = size // 2
         ring = tuple(
-            (x, y) for x in range(a, b + 1) for y in range(a, b + 1) if x in (a, b) or y in (a, b)
+            (x, y)
+            for x in range(a, b + 1)
+            for y in range(a, b + 1)
+            if region != "ring" or x in (a, b) or y in (a, b)
         )
         regions = {
             "r1": ((0, size - 1), (1, size - 1)),

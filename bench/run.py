@@ -1,0 +1,369 @@
+"""sensynth benchmark suite: one command, one report (docs/benchmarks.md).
+
+    python bench/run.py            # the full suite
+    python bench/run.py --quick    # CI-sized, under two minutes
+    python bench/run.py --cases wumpus7 random1e6
+
+Every case runs in a fresh worker process, so its peak RSS is its own. Times are medians over
+repeats; peers (the pure-Python reference solver of the tests, Spot's solve_parity_game on
+the same game built through Spot's Python API) run in the same worker, side by side, and are
+reported as ratios because this machine is shared and noisy. Peers are skipped past a size
+cap, with a note.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+REF_MAX_STATES = 60_000  # the Python reference is O(n·m) with Python loops
+SPOT_MAX_EDGES = 6_000_000  # Spot's arena is built edge by edge from Python
+
+# name: (kind, parameters, quick?)
+CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
+    "wumpus7": ("wumpus", {"size": 7, "region": "ring"}, True),
+    "wumpus7-full": ("wumpus", {"size": 7, "region": "full"}, True),
+    "wumpus16": ("wumpus", {"size": 16, "region": "square"}, True),
+    "wumpus16-full": ("wumpus", {"size": 16, "region": "full"}, False),
+    "wumpus32": ("wumpus", {"size": 32, "region": "square"}, False),
+    "wumpus64": ("wumpus", {"size": 64, "region": "square"}, False),
+    "random1e4": ("random", {"n": 10_000}, True),
+    "random1e5": ("random", {"n": 100_000}, True),
+    "random1e6": ("random", {"n": 1_000_000}, True),
+    "random1e7": ("random", {"n": 10_000_000}, False),
+    "planner7": ("planner", {"size": 7, "region": "ring", "steps": 1000}, True),
+    "planner7-adversarial": (
+        "planner",
+        {"size": 7, "region": "ring", "steps": 1000, "env": "adversarial"},
+        True,
+    ),
+    "planner16": ("planner", {"size": 16, "region": "ring", "steps": 1000}, False),
+    "planner32": ("planner", {"size": 32, "region": "ring", "steps": 1000}, False),
+}
+
+
+def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def random_game(n: int, seed: int = 0):
+    import sensynth as ss
+
+    rng = np.random.default_rng(seed)
+    deg = 4
+    owner = rng.integers(1, 3, size=n).astype(np.uint8)
+    src = np.repeat(np.arange(n, dtype=np.uint32), deg)
+    act = np.tile(np.arange(deg, dtype=np.uint32), n)
+    dst = rng.integers(0, n, size=n * deg).astype(np.uint32)
+    acc = rng.random(n) < 0.05
+    return ss.Game.explicit(
+        owner=owner,
+        accepting=acc,
+        src=src,
+        action=act,
+        dst=dst,
+        sys_actions=["a", "b", "c", "d"],
+        env_actions=["w", "x", "y", "z"],
+        initial=[0],
+    )
+
+
+def reachable(game, roots) -> np.ndarray:
+    off = game.offsets.astype(np.int64)
+    _, _, dst = game.edges()
+    seen = np.zeros(game.num_states, dtype=bool)
+    frontier = np.unique(np.asarray(roots, dtype=np.int64))
+    seen[frontier] = True
+    while frontier.size:
+        starts, counts = off[frontier], off[frontier + 1] - off[frontier]
+        total = int(counts.sum())
+        if total == 0:
+            break
+        idx = np.repeat(starts - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + np.arange(
+            total
+        )
+        nxt = np.unique(dst[idx])
+        nxt = nxt[~seen[nxt]]
+        seen[nxt] = True
+        frontier = nxt.astype(np.int64)
+    return seen
+
+
+def spot_peer(game, sol) -> dict[str, Any]:
+    if game.num_edges > SPOT_MAX_EDGES:
+        return {"spot_note": f"skipped: {game.num_edges} edges > cap {SPOT_MAX_EDGES}"}
+    import buddy
+    import spot  # first: it makes its companion module buddy importable
+
+    src, _, dst = game.edges()
+    t0 = time.perf_counter()
+    a = spot.make_twa_graph(spot.make_bdd_dict())
+    n = game.num_states
+    a.new_states(n + 2)  # two sinks for dead ends, as in the PGSolver export
+    acc = game.accepting
+    deg = np.diff(game.offsets)
+    sys_sink, env_sink = n, n + 1
+    new_edge = a.new_edge
+    t = buddy.bddtrue
+    for s, d in zip(src.tolist(), dst.tolist()):
+        new_edge(s, d, t, [0] if acc[s] else [])
+    for s in np.flatnonzero(deg == 0).tolist():
+        new_edge(s, sys_sink if game.owner[s] == 1 else env_sink, t, [0] if acc[s] else [])
+    new_edge(sys_sink, sys_sink, t, [])
+    new_edge(env_sink, env_sink, t, [0])
+    a.set_init_state(int(game.initial[0]))
+    a.set_acceptance(spot.acc_cond(1, spot.acc_code.parity_max_even(1)))
+    spot.set_state_players(a, [bool(o == 1) for o in game.owner.tolist()] + [True, True])
+    build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    spot.solve_parity_game(a)
+    solve_s = time.perf_counter() - t1
+    w = np.array(spot.get_state_winners(a), dtype=bool)[:n]
+    reach = reachable(game, [int(game.initial[0])])
+    agree = bool(np.array_equal(w[reach], sol.win[reach]))
+    return {"spot_solve_s": solve_s, "spot_build_s": build, "spot_agrees": agree}
+
+
+def reference_peer(game, sol) -> dict[str, Any]:
+    if game.num_states > REF_MAX_STATES:
+        return {"ref_note": f"skipped: {game.num_states} states > cap {REF_MAX_STATES}"}
+    from reference import RefGame, buchi_win
+
+    src, act, dst = game.edges()
+    succ: list[dict[str, int]] = [{} for _ in range(game.num_states)]
+    for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist()):
+        succ[s][str(a)] = d
+    rg = RefGame(
+        game.owner.tolist(),
+        succ,
+        set(np.flatnonzero(game.accepting).tolist()),
+        game.initial.tolist(),
+    )
+    t = time.perf_counter()
+    win = buchi_win(rg)
+    ref_s = time.perf_counter() - t
+    return {"ref_solve_s": ref_s, "ref_agrees": win == set(np.flatnonzero(sol.win).tolist())}
+
+
+def run_case(name: str, repeat: int) -> dict[str, Any]:
+    import sensynth as ss
+    from sensynth.gridworld import Scenario
+    from sensynth.gridworld.experiment import environment_for
+
+    kind, params, _ = CASES[name]
+    out: dict[str, Any] = {"case": name, "kind": kind}
+    if kind == "random":
+        build_s, game = median_time(
+            lambda: random_game(params["n"]), 1 if params["n"] >= 10**7 else repeat
+        )
+    else:
+        sc = Scenario.default(params["size"], region=params["region"])
+
+        def build():
+            sc2 = Scenario.default(params["size"], region=params["region"])
+            return sc2.game()
+
+        build_s, game = median_time(build, 1 if params["size"] >= 64 else repeat)
+    solve_s, sol = median_time(lambda: ss.solve(game), 1 if game.num_states > 5 * 10**6 else repeat)
+    out.update(
+        states=game.num_states,
+        edges=game.num_edges,
+        build_s=build_s,
+        solve_s=solve_s,
+        bytes_per_edge=game.core.heap_bytes / max(1, game.num_edges),
+        initial_winning=sol.initial_winning,
+        verified=sol.verify() is None if game.num_states < 3 * 10**6 else None,
+    )
+    if kind == "planner":
+        sc = sc.with_options(steps=params["steps"], env=params.get("env", "uniform"))
+        for mode in ("paper", "rank", "greedy"):
+            r = ss.simulate(
+                game, sol, steps=sc.steps, seed=0, mode=mode, env=environment_for(sc, game)
+            )
+            s = r.summary()
+            out[mode] = {
+                k: s[k]
+                for k in (
+                    "mean_decision_us",
+                    "p99_decision_us",
+                    "sensing_actions",
+                    "f_visits",
+                    "max_belief",
+                    "dead_ends",
+                )
+            }
+            t = time.perf_counter()
+            ss.simulate(game, sol, steps=sc.steps, seed=0, mode=mode, env=environment_for(sc, game))
+            out[mode]["run_s"] = time.perf_counter() - t
+    else:
+        out.update(reference_peer(game, sol))
+        out.update(spot_peer(game, sol))
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return out
+
+
+def fmt(v: Any, digits: int = 4) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float) -> str:
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+    ).stdout.strip()
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    cmd = (
+        "python bench/run.py"
+        + (" --quick" if args.quick else "")
+        + (f" --cases {' '.join(args.cases)}" if args.cases else "")
+    )
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Produced by `{cmd}` at commit `{commit}` on {cpu}, {os.cpu_count()} cores, "
+        f"{mem:.0f} GiB, Python {platform.python_version()}; {elapsed:.0f} s in all. "
+        "Times are medians over repeats in one worker process per case; peers ran in the same "
+        "process, side by side. `build` is the arena plus product (Wumpus) or the game from "
+        "numpy arrays (random); `solve` is the Büchi solve alone. Ratios are peer time / "
+        "sensynth time (higher is better for sensynth).",
+        "",
+        "## Games",
+        "",
+        "| case | states | edges | build (s) | solve (s) | bytes/edge | peak RSS (MB) | reference (s) | ×ref | Spot solve (s) | ×Spot | agree | Win₁ ∋ q₀ |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["kind"] == "planner":
+            continue
+        ref = r.get("ref_solve_s")
+        sp = r.get("spot_solve_s")
+        agree = [x for x in (r.get("ref_agrees"), r.get("spot_agrees")) if x is not None]
+        lines.append(
+            f"| {r['case']} | {r['states']:,} | {r['edges']:,} | {fmt(r['build_s'])} | {fmt(r['solve_s'])} | "
+            f"{r['bytes_per_edge']:.1f} | {r['peak_rss_mb']:.0f} | {fmt(ref) if ref else r.get('ref_note', '—')} | "
+            f"{fmt(ref / r['solve_s'], 3) if ref else '—'} | {fmt(sp) if sp else r.get('spot_note', '—')} | "
+            f"{fmt(sp / r['solve_s'], 3) if sp else '—'} | {fmt(all(agree)) if agree else '—'} | {fmt(r['initial_winning'])} |"
+        )
+    prow = [r for r in rows if r["kind"] == "planner"]
+    if prow:
+        lines += [
+            "",
+            "## Planner (1000 steps, sensing computation included)",
+            "",
+            "| case | states | mode | mean decision (µs) | p99 decision (µs) | run (s) | sensing actions | F visits | max belief | dead ends |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in prow:
+            for mode in ("paper", "rank", "greedy"):
+                m = r[mode]
+                lines.append(
+                    f"| {r['case']} | {r['states']:,} | {mode} | {fmt(m['mean_decision_us'])} | {fmt(m['p99_decision_us'])} | "
+                    f"{fmt(m['run_s'])} | {m['sensing_actions']} | {m['f_visits']} | {m['max_belief']} | {m['dead_ends']} |"
+                )
+    lines += [
+        "",
+        "Targets (issues 2, 3, 6): 7×7 Wumpus built and solved < 50 ms; 10⁶-state random "
+        "game solved < 2 s (< 0.5 s stretch); 10⁷ < 8 s; 32×32 built and solved < 1 s; "
+        "64×64 < 10 s within 8 GiB; mean decision on 7×7 < 20 µs.",
+        "",
+    ]
+    if any(r["kind"] != "planner" for r in rows):
+        lines += ["![scaling](img/scaling.png)", ""]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--quick", action="store_true", help="the CI-sized subset")
+    ap.add_argument("--cases", nargs="*", help=f"cases to run (known: {', '.join(CASES)})")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"))
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        print(json.dumps(run_case(args.worker, args.repeat)))
+        return 0
+    names = args.cases or [n for n, (_, _, q) in CASES.items() if q or not args.quick]
+    unknown = [n for n in names if n not in CASES]
+    if unknown:
+        ap.error(f"unknown case {unknown[0]!r} (known: {', '.join(CASES)})")
+    repeat = min(args.repeat, 3) if args.quick else args.repeat
+    rows = []
+    t0 = time.perf_counter()
+    for n in names:
+        print(f"running {n} ...", file=sys.stderr, flush=True)
+        p = subprocess.run(
+            [sys.executable, __file__, "--worker", n, "--repeat", str(repeat)],
+            capture_output=True,
+            text=True,
+        )
+        if p.returncode != 0:
+            print(p.stderr, file=sys.stderr)
+            return 1
+        row = json.loads(p.stdout.strip().splitlines()[-1])
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    elapsed = time.perf_counter() - t0
+    text = report(rows, args, elapsed)
+    Path(args.out).write_text(text)
+    games = [r for r in rows if r["kind"] != "planner"]
+    if games:
+        from sensynth.plot import plot_scaling
+
+        plot_scaling(
+            [
+                {
+                    "edges": r["edges"],
+                    "build": r["build_s"],
+                    "solve": r["solve_s"],
+                    "spot solve": r.get("spot_solve_s"),
+                    "reference solve": r.get("ref_solve_s"),
+                }
+                for r in games
+            ],
+            ROOT / "docs" / "img" / "scaling.png",
+            x="edges",
+            ys=["build", "solve", "spot solve", "reference solve"],
+            title="build and solve time against game size",
+        )
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
