@@ -222,6 +222,39 @@ def run_case(name: str, repeat: int) -> dict[str, Any]:
     return out
 
 
+GAME_COLUMNS = [
+    "case",
+    "states",
+    "edges",
+    "build (s)",
+    "solve (s)",
+    "bytes/edge",
+    "peak RSS (MB)",
+    "reference (s)",
+    "×ref",
+    "Spot solve (s)",
+    "×Spot",
+    "agree",
+    "Win₁ ∋ q₀",
+]
+PLANNER_COLUMNS = [
+    "case",
+    "states",
+    "mode",
+    "mean decision (µs)",
+    "p99 decision (µs)",
+    "run (s)",
+    "sensing actions",
+    "F visits",
+    "max belief",
+    "dead ends",
+]
+
+
+def row(cells: list[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
 def fmt(v: Any, digits: int = 4) -> str:
     if v is None:
         return "—"
@@ -262,8 +295,8 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
         "",
         "## Games",
         "",
-        "| case | states | edges | build (s) | solve (s) | bytes/edge | peak RSS (MB) | reference (s) | ×ref | Spot solve (s) | ×Spot | agree | Win₁ ∋ q₀ |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        row(GAME_COLUMNS),
+        row(["---"] * len(GAME_COLUMNS)),
     ]
     for r in rows:
         if r["kind"] == "planner":
@@ -272,10 +305,23 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
         sp = r.get("spot_solve_s")
         agree = [x for x in (r.get("ref_agrees"), r.get("spot_agrees")) if x is not None]
         lines.append(
-            f"| {r['case']} | {r['states']:,} | {r['edges']:,} | {fmt(r['build_s'])} | {fmt(r['solve_s'])} | "
-            f"{r['bytes_per_edge']:.1f} | {r['peak_rss_mb']:.0f} | {fmt(ref) if ref else r.get('ref_note', '—')} | "
-            f"{fmt(ref / r['solve_s'], 3) if ref else '—'} | {fmt(sp) if sp else r.get('spot_note', '—')} | "
-            f"{fmt(sp / r['solve_s'], 3) if sp else '—'} | {fmt(all(agree)) if agree else '—'} | {fmt(r['initial_winning'])} |"
+            row(
+                [
+                    r["case"],
+                    f"{r['states']:,}",
+                    f"{r['edges']:,}",
+                    fmt(r["build_s"]),
+                    fmt(r["solve_s"]),
+                    f"{r['bytes_per_edge']:.1f}",
+                    f"{r['peak_rss_mb']:.0f}",
+                    fmt(ref) if ref else r.get("ref_note", "—"),
+                    fmt(ref / r["solve_s"], 3) if ref else "—",
+                    fmt(sp) if sp else r.get("spot_note", "—"),
+                    fmt(sp / r["solve_s"], 3) if sp else "—",
+                    fmt(all(agree)) if agree else "—",
+                    fmt(r["initial_winning"]),
+                ]
+            )
         )
     prow = [r for r in rows if r["kind"] == "planner"]
     if prow:
@@ -283,15 +329,27 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
             "",
             "## Planner (1000 steps, sensing computation included)",
             "",
-            "| case | states | mode | mean decision (µs) | p99 decision (µs) | run (s) | sensing actions | F visits | max belief | dead ends |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            row(PLANNER_COLUMNS),
+            row(["---"] * len(PLANNER_COLUMNS)),
         ]
         for r in prow:
             for mode in ("paper", "rank", "greedy"):
                 m = r[mode]
                 lines.append(
-                    f"| {r['case']} | {r['states']:,} | {mode} | {fmt(m['mean_decision_us'])} | {fmt(m['p99_decision_us'])} | "
-                    f"{fmt(m['run_s'])} | {m['sensing_actions']} | {m['f_visits']} | {m['max_belief']} | {m['dead_ends']} |"
+                    row(
+                        [
+                            r["case"],
+                            f"{r['states']:,}",
+                            mode,
+                            fmt(m["mean_decision_us"]),
+                            fmt(m["p99_decision_us"]),
+                            fmt(m["run_s"]),
+                            str(m["sensing_actions"]),
+                            str(m["f_visits"]),
+                            str(m["max_belief"]),
+                            str(m["dead_ends"]),
+                        ]
+                    )
                 )
     lines += [
         "",
