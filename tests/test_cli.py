@@ -129,3 +129,85 @@ def test_run_bad_scenario_exit_2(capsys, tmp_path):
     sc.write_text("[grid]\nwidth = 3\n")
     code, _, err = run(capsys, "run", str(sc))
     assert code == 2 and "bad.toml" in err
+
+
+def test_verify_cli_json(capsys):
+    scen = (
+        Path(__file__).parent.parent
+        / "python"
+        / "sensynth"
+        / "gridworld"
+        / "scenarios"
+        / "wumpus7.toml"
+    )
+    code, out, _ = run(capsys, "verify", str(scen), "--json")
+    assert code == 0
+    doc = json.loads(out)
+    for k in ("configurations", "dead_end_free", "almost_sure", "complete", "counterexample"):
+        assert k in doc
+    assert doc["dead_end_free"] and doc["almost_sure"] and doc["complete"]
+
+
+def test_verify_cli_counterexample_on_a_game_file(capsys, tmp_path):
+    # Two look-alike states, no sensor: a dead end at the start.
+    g = {
+        "format": "sensynth-game",
+        "version": 1,
+        "kind": "game",
+        "states": [
+            {"owner": 1, "obs": 0},
+            {"owner": 1, "obs": 0},
+            {"owner": 2, "obs": 1, "accepting": True},
+            {"owner": 2, "obs": 2},
+        ],
+        "initial": [0, 1],
+        "transitions": [
+            [0, "a", 2],
+            [0, "b", 3],
+            [1, "a", 3],
+            [1, "b", 2],
+            [2, "x", 2],
+            [3, "x", 3],
+        ],
+    }
+    p = tmp_path / "g.json"
+    p.write_text(json.dumps(g))
+    code, out, _ = run(capsys, "verify", str(p), "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["dead_end_free"] is False and doc["counterexample"] is not None
+    code, out, _ = run(capsys, "verify", str(p))
+    assert "shortest path to a dead end" in out
+
+
+def test_sensors_cli_json(capsys, tmp_path):
+    g = {
+        "format": "sensynth-game",
+        "version": 1,
+        "kind": "game",
+        "states": [
+            {"owner": 1, "obs": 0},
+            {"owner": 1, "obs": 0},
+            {"owner": 2, "obs": 1, "accepting": True},
+            {"owner": 2, "obs": 2},
+        ],
+        "initial": [0, 1],
+        "transitions": [
+            [0, "a", 2],
+            [0, "b", 3],
+            [1, "a", 3],
+            [1, "b", 2],
+            [2, "x", 2],
+            [3, "x", 3],
+        ],
+        "sensors": [
+            {"name": "useless", "true": []},
+            {"name": "which", "true": [0]},
+            {"name": "which2", "true": [1]},
+        ],
+    }
+    p = tmp_path / "g.json"
+    p.write_text(json.dumps(g))
+    code, out, _ = run(capsys, "sensors", str(p), "--json", "--steps", "50", "--seeds", "2")
+    doc = json.loads(out)
+    assert code == 0 and doc["full_set_ok"] and doc["num_chosen"] == 1
+    assert doc["simulation"]["chosen"]["dead_ends"] == 0

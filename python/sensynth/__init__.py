@@ -22,6 +22,7 @@ from .ltl import Automaton, from_hoa, translate
 from .planner import Act, Planner, Sense
 from .sim import SimulationResult, simulate
 from .solve import Solution, solve
+from .verify import Verification, design_sensors, replay, verify
 
 __version__ = "0.1.0"
 
@@ -53,4 +54,8 @@ __all__ = [
     "simulate",
     "solve",
     "translate",
+    "Verification",
+    "design_sensors",
+    "replay",
+    "verify",
 ]

@@ -180,6 +180,146 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
+def _load_model(path: str, max_states: int | None = None) -> tuple[Any, Any]:
+    """A game and its solution from a scenario (.toml) or a game file (.json)."""
+    from .io import load
+    from .solve import solve
+
+    if path.endswith(".toml"):
+        from .gridworld import Scenario
+
+        game = Scenario.load(path).game(max_states=max_states)
+    else:
+        game = load(path, max_states=max_states)
+    return game, solve(game)
+
+
+def _path_lines(game: Any, path: Any) -> list[str]:
+    out = [f"initial state {game.state_name(path.initial_state)}"]
+    for k, st in enumerate(path.steps):
+        if st.kind == "sense":
+            out.append(f"{k + 1:3d}. sense {st.name} -> {st.value}")
+        else:
+            who = "robot" if st.kind == "act" else "environment"
+            out.append(f"{k + 1:3d}. {who} {st.name} -> {game.state_name(st.state)} (obs {st.obs})")
+    names = ", ".join(game.state_name(q) for q in path.belief[:8])
+    more = f" ... ({len(path.belief)} states)" if len(path.belief) > 8 else ""
+    out.append(f"belief at the end: {{{names}{more}}}")
+    return out
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from .verify import verify
+
+    game, sol = _load_model(args.model, args.max_states)
+    modes = ["paper", "rank", "greedy"] if args.mode == "all" else [args.mode]
+    results = [verify(game, sol, mode=m, max_configurations=args.max_configurations) for m in modes]
+    if args.json:
+        docs = [r.to_dict() for r in results]
+        print(json.dumps(docs[0] if len(docs) == 1 else {"modes": docs}))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console()
+    t = Table(title=f"closed-loop verification of {args.model}")
+    for col in ("mode", "configurations", "beliefs", "complete", "dead-end free", "almost sure"):
+        t.add_column(col)
+    for r in results:
+        t.add_row(
+            r.mode,
+            f"{r.configurations:,}",
+            f"{r.beliefs:,}",
+            _fmt(r.complete),
+            _fmt(r.dead_end_free),
+            _fmt(r.almost_sure),
+        )
+    con.print(t)
+    for r in results:
+        if r.losing_initial:
+            names = ", ".join(game.state_name(q) for q in r.losing_initial[:10])
+            con.print(
+                f"[yellow]{r.mode}: initial states whose initial belief leaves Win1:[/] {names}"
+            )
+        if r.counterexample is not None:
+            con.print(
+                f"[red]{r.mode}: shortest path to a dead end "
+                f"({r.dead_ends} dead-end configurations):[/]"
+            )
+            for line in _path_lines(game, r.counterexample):
+                con.print("  " + line)
+        if r.almost_sure is False and r.losing_loop is not None:
+            con.print(f"[red]{r.mode}: the environment can avoid F forever; path into the loop:[/]")
+            for line in _path_lines(game, r.losing_loop):
+                con.print("  " + line)
+            states = ", ".join(game.state_name(q) for q, _ in r.loop_configurations[:10])
+            con.print(f"  looping true states: {states}")
+        if not r.complete:
+            con.print(
+                f"[yellow]{r.mode}: incomplete: budget of "
+                f"{args.max_configurations:,} configurations reached[/]"
+            )
+    return 0
+
+
+def _cmd_sensors(args: argparse.Namespace) -> int:
+    from .sim import simulate
+    from .verify import design_sensors
+
+    game, sol = _load_model(args.model, args.max_states)
+    d = design_sensors(game, sol, mode=args.mode, max_configurations=args.max_configurations)
+    fig: dict[str, Any] = {
+        "candidates": d.candidates,
+        "chosen": d.sensors,
+        "num_chosen": len(d.sensors),
+        "cost": d.cost,
+        "full_set_ok": d.full_set_ok,
+        "verifications": d.verifications,
+    }
+    if d.full_set_ok:
+        sub = game.with_sensors(d.sensors)
+        per = {}
+        for label, g in (("full", game), ("chosen", sub)):
+            counts = [
+                simulate(g, sol, steps=args.steps, seed=s, mode=args.mode).summary()
+                for s in range(args.seeds)
+            ]
+            per[label] = {
+                "sensing_per_1000": 1000
+                * sum(c["sensing_actions"] for c in counts)
+                / (args.steps * args.seeds),
+                "f_visits_per_1000": 1000
+                * sum(c["f_visits"] for c in counts)
+                / (args.steps * args.seeds),
+                "dead_ends": sum(c["dead_ends"] for c in counts),
+            }
+        fig["simulation"] = per
+    if args.json:
+        print(json.dumps(fig))
+        return 0
+    from rich.console import Console
+
+    con = Console()
+    if not d.full_set_ok:
+        con.print(
+            "[red]the full candidate set is not enough:[/] the closed loop has a dead end "
+            "or is not almost sure; see `sensynth verify`"
+        )
+        return 0
+    con.print(
+        f"chosen {len(d.sensors)} of {d.candidates} sensors "
+        f"(cost {d.cost:g}, {d.verifications} verifications):"
+    )
+    con.print("  " + ", ".join(d.sensors))
+    for label, v in fig["simulation"].items():
+        con.print(
+            f"  {label:6s}: {v['sensing_per_1000']:.1f} sensing actions and "
+            f"{v['f_visits_per_1000']:.1f} "
+            f"F visits per 1000 steps, {v['dead_ends']} dead ends ({args.seeds} seeds)"
+        )
+    return 0
+
+
 def _experiment_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=None, help="steps to simulate (default: scenario)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: scenario)")
@@ -214,6 +354,22 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario")
     _experiment_options(r)
     r.set_defaults(func=_cmd_run)
+    v = sub.add_parser("verify", help="verify the composite controller exactly (closed loop)")
+    v.add_argument("model", help="a scenario (.toml) or a game file (.json)")
+    v.add_argument("--mode", choices=["paper", "rank", "greedy", "fixed", "all"], default="paper")
+    v.add_argument("--max-configurations", type=int, default=5_000_000)
+    v.add_argument("--max-states", type=int, default=None, help="product state budget")
+    v.add_argument("--json", action="store_true", help="print one JSON object")
+    v.set_defaults(func=_cmd_verify)
+    d = sub.add_parser("sensors", help="find a small sensor set that keeps the controller correct")
+    d.add_argument("model", help="a scenario (.toml) or a game file (.json)")
+    d.add_argument("--mode", choices=["paper", "rank", "greedy"], default="paper")
+    d.add_argument("--max-configurations", type=int, default=5_000_000)
+    d.add_argument("--max-states", type=int, default=None, help="product state budget")
+    d.add_argument("--steps", type=int, default=1000, help="steps per simulation of the comparison")
+    d.add_argument("--seeds", type=int, default=5, help="simulations per sensor set")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.set_defaults(func=_cmd_sensors)
     return p
 
 

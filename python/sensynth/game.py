@@ -699,6 +699,16 @@ class Game:
             raise InvalidArgumentError(f"unknown sensor {name!r} (known: {', '.join(names[:20])})")
         return names.index(name)
 
+    def with_sensors(self, names: Sequence[str]) -> Game:
+        """The same game with only the named sensing actions (in the given order)."""
+        keep = [self._sensor_index(n) for n in names]
+        return Game(
+            self.core.with_sensors(keep),
+            arena=self.arena,
+            automaton=self.automaton,
+            state_names=self._state_names,
+        )
+
     def to_pgsolver(self, path: str | Path | None = None) -> str | None:
         """The game as a PGSolver max-parity game (see docs/formats.md); to ``path`` if given."""
         if path is None:

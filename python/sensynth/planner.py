@@ -26,6 +26,8 @@ from .game import Game
 from .solve import Solution, solve
 
 MODES = ("paper", "rank", "greedy")
+#: All modes, with the test-only "fixed" (smallest allowed action; not almost sure in general).
+ALL_MODES = (*MODES, "fixed")
 DEFAULT_SENSING_BUDGET = 200_000
 
 
@@ -68,7 +70,9 @@ class Planner:
     ) -> None:
         self.game = game
         self.solution = solution if solution is not None else solve(game)
-        if self.solution.game is not game and self.solution.game.core is not game.core:
+        sg = self.solution.game
+        if sg is not game and (sg.num_states, sg.num_edges) != (game.num_states, game.num_edges):
+            # A game that differs only in its sensors shares the solution.
             raise InvalidArgumentError("Planner(): the solution belongs to another game")
         self.mode = mode
         self._sys = game.sys_actions

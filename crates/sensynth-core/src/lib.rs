@@ -8,6 +8,7 @@
 
 pub mod automaton;
 pub mod belief;
+pub mod closed_loop;
 pub mod error;
 pub mod game;
 pub mod io;

@@ -32,6 +32,9 @@ pub enum ProgressMode {
     Rank,
     /// One allowed action that lowers the rank of every state, deterministically.
     Greedy,
+    /// The smallest action of allow(B), deterministically. Safe but *not* almost-sure
+    /// winning in general: it exists to exercise the closed-loop verifier.
+    Fixed,
 }
 
 impl ProgressMode {
@@ -48,6 +51,7 @@ impl ProgressMode {
             ProgressMode::Paper => "paper",
             ProgressMode::Rank => "rank",
             ProgressMode::Greedy => "greedy",
+            ProgressMode::Fixed => "fixed",
         }
     }
 
@@ -57,8 +61,9 @@ impl ProgressMode {
             "paper" => Ok(ProgressMode::Paper),
             "rank" => Ok(ProgressMode::Rank),
             "greedy" => Ok(ProgressMode::Greedy),
+            "fixed" => Ok(ProgressMode::Fixed),
             _ => Err(Error::invalid(format!(
-                "unknown progress mode '{name}' (known: paper, rank, greedy)"
+                "unknown progress mode '{name}' (known: paper, rank, greedy, fixed)"
             ))),
         }
     }
@@ -196,6 +201,10 @@ impl ProgressTables {
                         return None;
                     }
                 }
+            }
+            ProgressMode::Fixed => {
+                let first = bits_to_ids(&allow).first().copied()?;
+                return Some(vec![first]);
             }
             ProgressMode::Greedy => {
                 out.copy_from_slice(&allow);

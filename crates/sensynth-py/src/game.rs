@@ -507,6 +507,20 @@ impl Game {
         self.inner.heap_bytes()
     }
 
+    /// The same game keeping only the sensors at the given indices.
+    fn with_sensors(&self, keep: Vec<usize>) -> PyResult<Game> {
+        let m = self.inner.sensors.len();
+        if let Some(&bad) = keep.iter().find(|&&i| i >= m) {
+            return Err(Error::invalid(format!(
+                "with_sensors(): sensor index {bad} out of range ({m} sensors)"
+            ))
+            .into_py_err());
+        }
+        Ok(Game {
+            inner: Arc::new(self.inner.with_sensors(self.inner.sensors.select(&keep))),
+        })
+    }
+
     /// Is `q` a system state?
     fn is_system(&self, q: u64) -> PyResult<bool> {
         let q = self.inner.graph.check_state(q, "is_system()").py()?;

@@ -2,6 +2,7 @@
 //! calls the core (with the GIL released for heavy work) and wraps the result.
 
 mod arrays;
+mod closed_loop;
 mod errors;
 mod game;
 mod planner;
@@ -17,6 +18,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::Solution>()?;
     m.add_class::<planner::Planner>()?;
     m.add_function(wrap_pyfunction!(solve::solve_buchi, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_loop::verify, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_loop::design_sensors, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -328,6 +328,14 @@ impl Game {
         self.graph.graph.successor(q, action)
     }
 
+    /// The same game with another set of sensing actions (checked against the states).
+    pub fn with_sensors(&self, sensors: Sensors) -> Game {
+        Game {
+            sensors,
+            ..self.clone()
+        }
+    }
+
     /// Approximate heap bytes of the game.
     pub fn heap_bytes(&self) -> usize {
         let n = self.num_states();

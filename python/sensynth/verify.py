@@ -1,0 +1,202 @@
+"""Exact closed-loop verification of the composite controller, and sensor design.
+
+:func:`verify` explores every configuration (true state, belief) that the composite strategy
+can reach, branching over every environment move, every sensing answer the true state
+allows and every action in the support of f_P. It reports whether the paper's Assumption 1
+holds on all of them (no dead end; otherwise a shortest counterexample), and whether the task
+holds almost surely against every environment behaviour (no reachable end component of the
+induced Markov decision process avoids F). See docs/verification.md.
+
+:func:`design_sensors` drops sensors greedily (most expensive first) while the closed loop
+stays dead-end free and almost-sure winning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from . import _core
+from .errors import InvalidArgumentError
+from .game import Game
+from .planner import DEFAULT_SENSING_BUDGET, Act, Planner, Sense
+from .solve import Solution, solve
+
+DEFAULT_MAX_CONFIGURATIONS = 5_000_000
+_KINDS = ("sense", "act", "env")
+
+
+@dataclass(frozen=True)
+class PathStep:
+    """One step of a closed-loop path: ``kind`` is ``sense``, ``act`` or ``env``."""
+
+    kind: str
+    name: str
+    value: bool | None
+    state: int
+    obs: int
+
+
+@dataclass(frozen=True)
+class ClosedLoopPath:
+    """A run of the closed loop from a true initial state, and the belief at its end."""
+
+    initial_state: int
+    steps: list[PathStep]
+    belief: list[int]
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The verdict of :func:`verify` (see the module docstring)."""
+
+    mode: str
+    configurations: int
+    beliefs: int
+    complete: bool
+    losing_initial: list[int]
+    dead_end_free: bool
+    dead_ends: int
+    almost_sure: bool | None
+    counterexample: ClosedLoopPath | None = None
+    losing_loop: ClosedLoopPath | None = None
+    loop_configurations: list[tuple[int, list[int]]] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        return asdict(self)
+
+
+def _path(game: Game, raw: dict[str, Any] | None) -> ClosedLoopPath | None:
+    if raw is None:
+        return None
+    names = (game.sensor_names, game.sys_actions, game.env_actions)
+    steps = [
+        PathStep(_KINDS[k], names[k][i], None if v < 0 else bool(v), int(s), int(o))
+        for k, i, v, s, o in raw["steps"]
+    ]
+    return ClosedLoopPath(int(raw["initial_state"]), steps, [int(q) for q in raw["belief"]])
+
+
+def verify(
+    game: Game,
+    solution: Solution | None = None,
+    *,
+    mode: str = "paper",
+    sensing_budget: int = DEFAULT_SENSING_BUDGET,
+    max_configurations: int = DEFAULT_MAX_CONFIGURATIONS,
+) -> Verification:
+    """Verify the composite controller with progress mode ``mode`` (exact, not sampled).
+
+    Past ``max_configurations`` the result has ``complete=False`` and ``almost_sure=None``.
+    """
+    sol = solution if solution is not None else solve(game)
+    raw = _core.verify(game.core, sol.core, mode, sensing_budget, max_configurations)
+    return Verification(
+        mode=raw["mode"],
+        configurations=int(raw["configurations"]),
+        beliefs=int(raw["beliefs"]),
+        complete=bool(raw["complete"]),
+        losing_initial=[int(q) for q in raw["losing_initial"]],
+        dead_end_free=bool(raw["dead_end_free"]),
+        dead_ends=int(raw["dead_ends"]),
+        almost_sure=raw["almost_sure"],
+        counterexample=_path(game, raw["counterexample"]),
+        losing_loop=_path(game, raw["losing_loop"]),
+        loop_configurations=[(int(q), [int(x) for x in b]) for q, b in raw["loop_configurations"]],
+    )
+
+
+def replay(
+    game: Game, path: ClosedLoopPath, *, solution: Solution | None = None, mode: str = "paper"
+) -> bool:
+    """Drive a :class:`Planner` along ``path``; True iff it then meets a dead end.
+
+    Each sensing step must be what the planner asks for, each action must be in the support
+    of f_P (or of the dead-end fallback), and each observation must be the one recorded.
+    """
+    sol = solution if solution is not None else solve(game)
+    p = Planner(game, sol, mode=mode)
+    p.reset(state=path.initial_state)
+    for k, step in enumerate(path.steps):
+        if step.kind == "sense":
+            d = p.decide()
+            if not isinstance(d, Sense) or d.sensor != step.name:
+                raise InvalidArgumentError(f"replay(): step {k}: the planner chose {d}, not {step}")
+            p.sensed(step.name, bool(step.value))
+        elif step.kind == "act":
+            support = p.progress_support(p.belief)
+            if support is None:
+                support = [game.sys_actions[a] for a in p.core.allowed_actions(p.belief)]
+            if step.name not in support:
+                raise InvalidArgumentError(
+                    f"replay(): step {k}: {step.name} is not a planner choice"
+                )
+            p.acted(step.name, step.obs)
+        else:
+            p.env_moved(step.obs)
+    before = len(p.dead_ends)
+    try:
+        d = p.decide()
+    except Exception:  # noqa: BLE001 - a dead end without fallback raises
+        return len(p.dead_ends) > before
+    return len(p.dead_ends) > before and isinstance(d, Act)
+
+
+@dataclass(frozen=True)
+class SensorDesign:
+    """The outcome of :func:`design_sensors`."""
+
+    sensors: list[str]
+    cost: float
+    full_set_ok: bool
+    verifications: int
+    candidates: int
+
+
+def design_sensors(
+    game: Game,
+    solution: Solution | None = None,
+    *,
+    mode: str = "paper",
+    costs: Mapping[str, float] | Sequence[float] | None = None,
+    sensing_budget: int = DEFAULT_SENSING_BUDGET,
+    max_configurations: int = DEFAULT_MAX_CONFIGURATIONS,
+) -> SensorDesign:
+    """Greedy sensor design with re-verification (see the module docstring).
+
+    Args:
+        game: The game with the candidate sensors.
+        solution: Its solution.
+        mode: Progress mode the design must work for.
+        costs: Cost per sensor (by name or in order); default 1 each.
+        sensing_budget: Node budget of one sensing search.
+        max_configurations: Budget of each verification.
+    """
+    sol = solution if solution is not None else solve(game)
+    names = game.sensor_names
+    if costs is None:
+        cost_list = [1.0] * len(names)
+    elif isinstance(costs, Mapping):
+        unknown = [k for k in costs if k not in names]
+        if unknown:
+            raise InvalidArgumentError(f"design_sensors(): unknown sensor {unknown[0]!r} in costs")
+        cost_list = [float(costs.get(n, 1.0)) for n in names]
+    else:
+        cost_list = [float(c) for c in costs]
+    keep, cost, ok, n = _core.design_sensors(
+        game.core, sol.core, mode, cost_list, sensing_budget, max_configurations
+    )
+    return SensorDesign([names[i] for i in keep], float(cost), bool(ok), int(n), len(names))
+
+
+__all__ = [
+    "ClosedLoopPath",
+    "PathStep",
+    "SensorDesign",
+    "Verification",
+    "design_sensors",
+    "replay",
+    "verify",
+]
