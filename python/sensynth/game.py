@@ -134,7 +134,7 @@ def _as_owner(owner: Any, n: int | None = None) -> np.ndarray:
         raise ModelError(
             f"state {bad}: owner must be 1 (system) or 2 (environment), got {arr[bad]}"
         )
-    return arr.astype(np.uint8)
+    return arr.astype(np.uint8, copy=False)
 
 
 def _as_ids(values: Any, what: str) -> np.ndarray:
@@ -149,7 +149,7 @@ def _as_ids(values: Any, what: str) -> np.ndarray:
         raise ModelError(f"{what}: negative id {int(arr.min())}")
     if arr.max() >= 2**32 - 1:
         raise ModelError(f"{what}: id {int(arr.max())} is too large")
-    return arr.astype(np.uint32)
+    return arr.astype(np.uint32, copy=False)
 
 
 def _action_ids(

@@ -229,11 +229,13 @@ class Gridworld:
         return out
 
     def arena(self) -> Arena:
-        """Build the arena (all states, vectorised)."""
+        """Build the arena (all states, vectorised; ids and edges as uint32)."""
         R, K = self.num_free, self.num_configs
+        if 2 * R * K >= 2**32 - 1:
+            raise ModelError(f"gridworld: {2 * R * K} states do not fit 32-bit ids")
         fc = self.free_cells
         n = 2 * R * K
-        sys_names = list(ROBOT_MOVES)
+        u32 = np.uint32
         # Robot moves: (R, 8) target free-cell index or -1.
         tx = fc[:, 0:1] + np.array([d[0] for d in ROBOT_MOVES.values()])[None, :]
         ty = fc[:, 1:2] + np.array([d[1] for d in ROBOT_MOVES.values()])[None, :]
@@ -241,47 +243,49 @@ class Gridworld:
         tgt = np.full(tx.shape, -1, dtype=np.int64)
         tgt[inside] = self._cell_index[tx[inside], ty[inside]]
         r_idx, a_idx = np.nonzero(tgt >= 0)
-        w_all = np.arange(K)
-        sys_src = (r_idx[:, None] * K + w_all[None, :]).ravel()
-        sys_dst = (R * K + tgt[r_idx, a_idx][:, None] * K + w_all[None, :]).ravel()
-        sys_act = np.repeat(a_idx, K)
+        w_all = np.arange(K, dtype=u32)
+        sys_src = ((r_idx.astype(u32) * u32(K))[:, None] + w_all[None, :]).ravel()
+        sys_dst = ((u32(R * K) + tgt[r_idx, a_idx].astype(u32) * u32(K))[:, None] + w_all[None, :]).ravel()
+        sys_act = np.repeat(a_idx.astype(u32), K)
         # Wumpus moves: env state (1, r, w) -> (0, r, w').
         step = self._wumpus_step()
         w_idx, e_idx = np.nonzero(step >= 0)
-        r_all = np.arange(R)
-        env_src = (R * K + r_all[:, None] * K + w_idx[None, :]).ravel()
-        env_dst = (r_all[:, None] * K + step[w_idx, e_idx][None, :]).ravel()
-        env_act = np.tile(e_idx, R)
+        r_all = np.arange(R, dtype=u32) * u32(K)
+        env_src = (r_all[:, None] + (u32(R * K) + w_idx.astype(u32))[None, :]).ravel()
+        env_dst = (r_all[:, None] + step[w_idx, e_idx].astype(u32)[None, :]).ravel()
+        env_act = np.tile(e_idx.astype(u32), R)
         src = np.concatenate([sys_src, env_src])
         dst = np.concatenate([sys_dst, env_dst])
         act = np.concatenate([sys_act, env_act])
+        del sys_src, sys_dst, sys_act, env_src, env_dst, env_act
         owner = np.repeat(np.array([1, 2], dtype=np.uint8), R * K)
-        s = np.arange(n)
-        r_of = (s // K) % R
-        w_of = s % K
-        robot_cells = fc[r_of]
+        # Per (robot cell, configuration) facts, then tiled over the two turns.
         props = sorted(self.regions) + ["crash"]
-        labels = np.zeros((n, len(props)), dtype=bool)
+        labels = np.zeros((2, R, K, len(props)), dtype=bool)
         for j, name in enumerate(sorted(self.regions)):
             in_region = np.zeros((self.width, self.height), dtype=bool)
             cells = np.array(self.regions[name]).reshape(-1, 2)
             in_region[cells[:, 0], cells[:, 1]] = True
-            labels[:, j] = in_region[robot_cells[:, 0], robot_cells[:, 1]]
+            labels[:, :, :, j] = in_region[fc[:, 0], fc[:, 1]][None, :, None]
         cc = self.config_cells  # (K, k, 2)
-        crash_rw = np.any(np.all(cc[None, :, :, :] == fc[:, None, None, :], axis=-1), axis=-1)
-        labels[:, -1] = crash_rw[r_of, w_of]
-        obs = ((s // (R * K)) * R + r_of).astype(np.uint32)
-        initial = self.initial_states()
+        crash_rw = np.zeros((R, K), dtype=bool)
+        for i in range(cc.shape[1]):
+            wr = self._cell_index[cc[:, i, 0], cc[:, i, 1]]  # free-cell index of Wumpus i
+            crash_rw[wr, np.arange(K)] = True
+        labels[:, :, :, -1] = crash_rw[None, :, :]
+        obs = np.repeat(np.arange(2 * R, dtype=u32), K)
+        r_of = np.tile(np.repeat(np.arange(R, dtype=u32), K), 2)
+        w_of = np.tile(np.arange(K, dtype=u32), 2 * R)
         return Arena.from_arrays(
             owner=owner,
             src=src,
             action=act,
             dst=dst,
-            sys_actions=sys_names,
+            sys_actions=list(ROBOT_MOVES),
             env_actions=self.env_action_names(),
-            initial=initial,
+            initial=self.initial_states(),
             props=props,
-            labels=labels,
+            labels=labels.reshape(n, len(props)),
             obs=obs,
             sensors=self.sensor_bank(r_of, w_of),
         )

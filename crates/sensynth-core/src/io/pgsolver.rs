@@ -6,8 +6,8 @@
 //! to have a successor, so two sink nodes are appended: node n ("sys_dead_end", priority 1,
 //! self loop) receives the system's dead ends, node n+1 ("env_dead_end", priority 2, self
 //! loop) the environment's. The sinks are always present so that node numbers are stable.
-//! No `start` line is written (Spot's reader rejects it); in a product the initial states
-//! are the first ids.
+//! No `start` line is written (Spot's reader rejects it): the initial states are those of the
+//! game (`Game::graph.initial`).
 
 use crate::game::{Game, Player};
 use std::io::Write;

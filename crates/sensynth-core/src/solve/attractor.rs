@@ -5,7 +5,9 @@
 //! layer of q is the least i with q ∈ X_i. Edges leaving D are ignored, so an opponent state
 //! whose every move leaves D (a dead end inside D) is attracted at layer 1: the opponent has no
 //! move there. Implementation: predecessor lists and a counter of not-yet-attracted successors
-//! per opponent state, processed frontier by frontier; O(|D| + |edges inside D|).
+//! per opponent state, processed frontier by frontier; O(|D| + |edges inside D|). A
+//! [`Workspace`] keeps the counters and frontiers between calls, so repeated attractors (the
+//! Büchi iteration) allocate nothing per call.
 
 use crate::game::{Game, Player};
 use crate::stateset::StateSet;
@@ -21,71 +23,101 @@ pub struct Attractor {
     pub num_layers: u32,
 }
 
-/// Attr_`player`(`target`) inside `domain`, as described in the module docs.
-pub fn attractor(game: &Game, player: Player, target: &StateSet, domain: &StateSet) -> Attractor {
+/// Reusable buffers of [`attract`].
+#[derive(Default)]
+pub struct Workspace {
+    count: Vec<u32>,
+    frontier: Vec<u32>,
+    next: Vec<u32>,
+    vacuous: Vec<u32>,
+}
+
+/// Attr_`player`(`target`) inside `domain`, written into `set` (cleared first) and, if given,
+/// `layer`; returns the number of layers.
+pub fn attract(
+    game: &Game,
+    player: Player,
+    target: &StateSet,
+    domain: &StateSet,
+    ws: &mut Workspace,
+    set: &mut StateSet,
+    mut layer: Option<&mut Vec<u32>>,
+) -> u32 {
     let n = game.num_states();
     let g = &game.graph.graph;
-    let mut set = StateSet::new(n);
-    let mut layer = vec![u32::MAX; n];
-    let mut count = vec![0u32; n];
-    let mut frontier: Vec<u32> = Vec::new();
-    let mut vacuous: Vec<u32> = Vec::new();
+    *set = StateSet::new(n);
+    if ws.count.len() != n {
+        ws.count = vec![0; n];
+    }
+    if let Some(l) = layer.as_deref_mut() {
+        l.clear();
+        l.resize(n, u32::MAX);
+    }
+    ws.frontier.clear();
+    ws.vacuous.clear();
     for q in domain.iter() {
         if target.contains(q as usize) {
             set.insert(q as usize);
-            layer[q as usize] = 0;
-            frontier.push(q);
+            if let Some(l) = layer.as_deref_mut() {
+                l[q as usize] = 0;
+            }
+            ws.frontier.push(q);
         } else if game.owner(q) != player {
-            let c = g
-                .edges(q)
-                .filter(|&e| domain.contains(g.dst(e) as usize))
-                .count() as u32;
-            count[q as usize] = c;
+            let c = g.edges(q).filter(|&e| domain.contains(g.dst(e) as usize)).count() as u32;
+            ws.count[q as usize] = c;
             if c == 0 {
-                vacuous.push(q);
+                ws.vacuous.push(q);
             }
         }
     }
     let mut round = 0u32;
-    let mut num_layers = if frontier.is_empty() { 0 } else { 1 };
-    while !frontier.is_empty() || (round == 0 && !vacuous.is_empty()) {
-        let mut next: Vec<u32> = Vec::new();
+    let mut num_layers = if ws.frontier.is_empty() { 0 } else { 1 };
+    while !ws.frontier.is_empty() || (round == 0 && !ws.vacuous.is_empty()) {
+        ws.next.clear();
         if round == 0 {
-            for &q in &vacuous {
+            for &q in &ws.vacuous {
                 set.insert(q as usize);
-                layer[q as usize] = 1;
-                next.push(q);
+                if let Some(l) = layer.as_deref_mut() {
+                    l[q as usize] = 1;
+                }
+                ws.next.push(q);
             }
         }
-        for &q in &frontier {
+        for &q in &ws.frontier {
             for &p in game.rev.preds(q) {
                 let pu = p as usize;
                 if set.contains(pu) || !domain.contains(pu) {
                     continue;
                 }
-                if game.owner(p) == player {
-                    set.insert(pu);
-                    layer[pu] = round + 1;
-                    next.push(p);
+                let joins = if game.owner(p) == player {
+                    true
                 } else {
-                    count[pu] -= 1;
-                    if count[pu] == 0 {
-                        set.insert(pu);
-                        layer[pu] = round + 1;
-                        next.push(p);
+                    ws.count[pu] -= 1;
+                    ws.count[pu] == 0
+                };
+                if joins {
+                    set.insert(pu);
+                    if let Some(l) = layer.as_deref_mut() {
+                        l[pu] = round + 1;
                     }
+                    ws.next.push(p);
                 }
             }
         }
         round += 1;
-        if !next.is_empty() {
+        if !ws.next.is_empty() {
             num_layers = round + 1;
         }
-        frontier = next;
+        std::mem::swap(&mut ws.frontier, &mut ws.next);
     }
-    Attractor {
-        set,
-        layer,
-        num_layers,
-    }
+    num_layers
+}
+
+/// Attr_`player`(`target`) inside `domain`, as described in the module docs.
+pub fn attractor(game: &Game, player: Player, target: &StateSet, domain: &StateSet) -> Attractor {
+    let mut ws = Workspace::default();
+    let mut set = StateSet::new(0);
+    let mut layer = Vec::new();
+    let num_layers = attract(game, player, target, domain, &mut ws, &mut set, Some(&mut layer));
+    Attractor { set, layer, num_layers }
 }

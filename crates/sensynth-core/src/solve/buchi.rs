@@ -12,7 +12,7 @@
 //! id among ties; allow(q) holds the actions whose successor is in Win₁. A state with no
 //! enabled move is lost by the player who must move there.
 
-use super::attractor::attractor;
+use super::attractor::{attract, Workspace};
 use crate::game::{Game, Player};
 use crate::stateset::StateSet;
 
@@ -58,6 +58,9 @@ pub fn solve_buchi(game: &Game) -> Solution {
     let mut z = StateSet::full(n);
     let mut zc = n;
     let mut iterations = 0;
+    let mut ws = Workspace::default();
+    let mut y = StateSet::new(n);
+    let mut a = StateSet::new(n);
     loop {
         iterations += 1;
         let mut t = StateSet::new(n);
@@ -73,7 +76,7 @@ pub fn solve_buchi(game: &Game) -> Solution {
                 t.insert(q as usize);
             }
         }
-        let y = attractor(game, Player::System, &t, &z).set;
+        attract(game, Player::System, &t, &z, &mut ws, &mut y, None);
         let yc = y.count();
         if yc == zc {
             break;
@@ -82,7 +85,7 @@ pub fn solve_buchi(game: &Game) -> Solution {
         for q in y.iter() {
             d.remove(q as usize);
         }
-        let a = attractor(game, Player::Environment, &d, &z).set;
+        attract(game, Player::Environment, &d, &z, &mut ws, &mut a, None);
         for q in a.iter() {
             z.remove(q as usize);
         }
@@ -94,9 +97,10 @@ pub fn solve_buchi(game: &Game) -> Solution {
             w0.insert(q as usize);
         }
     }
-    let ranks = attractor(game, Player::System, &w0, &z);
-    debug_assert_eq!(ranks.set.count(), z.count());
-    let rank = ranks.layer;
+    let mut rank = Vec::new();
+    let num_layers = attract(game, Player::System, &w0, &z, &mut ws, &mut y, Some(&mut rank));
+    debug_assert_eq!(y.count(), z.count());
+    drop(ws);
     let mut strategy = vec![NO_ACTION; n];
     let mut allowed = StateSet::new(g.num_edges());
     for q in 0..n as u32 {
@@ -122,7 +126,7 @@ pub fn solve_buchi(game: &Game) -> Solution {
         rank,
         strategy,
         allowed,
-        num_layers: ranks.num_layers,
+        num_layers,
         iterations,
     }
 }
