@@ -129,3 +129,9 @@ def test_pgsolver_agrees_with_spot():
     w = spot.get_state_winners(arena_)
     q0 = int(game.initial[0])
     assert bool(w[q0] == 0) == bool(sol.win[q0])
+
+
+def test_memory_budget_is_a_clear_error():
+    with pytest.raises(ss.BudgetError, match="memory of the product game"):
+        ss.product(small_arena(), "GF a", max_memory=10)
+    assert ss.product(small_arena(), "GF a", max_memory=10**6).num_states > 0

@@ -152,3 +152,12 @@ def test_scenario_files(tmp_path):
     )
     with pytest.raises(ss.FormatError, match="listed twice"):
         Scenario.load(bad)
+
+
+def test_arena_memory_budget_checked_before_building():
+    w = Scenario.default(64).world
+    with pytest.raises(ss.BudgetError, match=r"needs about .* GiB, over the memory budget"):
+        w.arena(max_memory=2**20)
+    sc = Scenario.default(16)
+    with pytest.raises(ss.BudgetError, match="product states"):
+        sc.game(max_states=10)

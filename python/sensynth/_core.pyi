@@ -68,7 +68,9 @@ class Game:
         enable_key: U32 | None = None,
     ) -> Game: ...
     @staticmethod
-    def product(arena: Arena, dba: Dba, max_states: int | None = None) -> Game: ...
+    def product(
+        arena: Arena, dba: Dba, max_states: int | None = None, max_bytes: int | None = None
+    ) -> Game: ...
     @property
     def num_states(self) -> int: ...
     @property
@@ -125,7 +127,11 @@ def solve_buchi(game: Game) -> Solution: ...
 
 class Planner:
     def __init__(
-        self, game: Game, solution: Solution, mode: str = "paper", seed: int = 0,
+        self,
+        game: Game,
+        solution: Solution,
+        mode: str = "paper",
+        seed: int = 0,
         sensing_budget: int = 200000,
     ) -> None: ...
     def reset(self, obs: int) -> None: ...
@@ -160,6 +166,10 @@ def verify(
     game: Game, solution: Solution, mode: str, sensing_budget: int, max_configurations: int
 ) -> dict[str, Any]: ...
 def design_sensors(
-    game: Game, solution: Solution, mode: str, costs: list[float], sensing_budget: int,
+    game: Game,
+    solution: Solution,
+    mode: str,
+    costs: list[float],
+    sensing_budget: int,
     max_configurations: int,
 ) -> tuple[list[int], float, bool, int]: ...

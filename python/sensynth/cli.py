@@ -22,7 +22,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from .solve import solve
 
     t0 = time.perf_counter()
-    game = load(args.file, max_states=args.max_states)
+    game = load(args.file, max_states=args.max_states, max_memory=_memory(args))
     t1 = time.perf_counter()
     sol = solve(game)
     t2 = time.perf_counter()
@@ -123,7 +123,12 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     from .gridworld import experiment
 
     scenario = scenario.with_options(steps=args.steps, seed=args.seed, mode=args.mode, env=args.env)
-    result = experiment.run(scenario, phase=_phase_factory(not args.json))
+    result = experiment.run(
+        scenario,
+        phase=_phase_factory(not args.json),
+        max_states=args.max_states,
+        max_memory=_memory(args),
+    )
     fig = result.figures()
     if args.plot:
         from .plot import plot_belief
@@ -180,17 +185,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
-def _load_model(path: str, max_states: int | None = None) -> tuple[Any, Any]:
+def _memory(args: argparse.Namespace) -> int | None:
+    gib = getattr(args, "max_memory", None)
+    return None if gib is None else int(gib * 2**30)
+
+
+def _load_model(args: argparse.Namespace) -> tuple[Any, Any]:
     """A game and its solution from a scenario (.toml) or a game file (.json)."""
     from .io import load
     from .solve import solve
 
+    path = args.model
     if path.endswith(".toml"):
         from .gridworld import Scenario
 
-        game = Scenario.load(path).game(max_states=max_states)
+        game = Scenario.load(path).game(max_states=args.max_states, max_memory=_memory(args))
     else:
-        game = load(path, max_states=max_states)
+        game = load(path, max_states=args.max_states, max_memory=_memory(args))
     return game, solve(game)
 
 
@@ -211,7 +222,7 @@ def _path_lines(game: Any, path: Any) -> list[str]:
 def _cmd_verify(args: argparse.Namespace) -> int:
     from .verify import verify
 
-    game, sol = _load_model(args.model, args.max_states)
+    game, sol = _load_model(args)
     modes = ["paper", "rank", "greedy"] if args.mode == "all" else [args.mode]
     results = [verify(game, sol, mode=m, max_configurations=args.max_configurations) for m in modes]
     if args.json:
@@ -266,7 +277,7 @@ def _cmd_sensors(args: argparse.Namespace) -> int:
     from .sim import simulate
     from .verify import design_sensors
 
-    game, sol = _load_model(args.model, args.max_states)
+    game, sol = _load_model(args)
     d = design_sensors(game, sol, mode=args.mode, max_configurations=args.max_configurations)
     fig: dict[str, Any] = {
         "candidates": d.candidates,
@@ -331,6 +342,18 @@ def _experiment_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gif", metavar="FILE.gif", help="animation of the run")
     p.add_argument("--gif-steps", type=int, default=100, help="steps in the animation")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _budget_options(p)
+
+
+def _budget_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--max-states", type=int, default=None, help="product state budget")
+    p.add_argument(
+        "--max-memory",
+        type=float,
+        default=None,
+        metavar="GIB",
+        help="memory budget in GiB (default: 80%% of physical memory)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -344,7 +367,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--pgsolver", metavar="OUT", help="also export the game in PGSolver format")
-    s.add_argument("--max-states", type=int, default=None, help="product state budget")
+    _budget_options(s)
     s.set_defaults(func=_cmd_solve)
     w = sub.add_parser("wumpus", help="the paper's Wumpus experiment (default scenario)")
     w.add_argument("--size", type=int, default=7, help="grid size N (N×N)")
@@ -358,14 +381,14 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("model", help="a scenario (.toml) or a game file (.json)")
     v.add_argument("--mode", choices=["paper", "rank", "greedy", "fixed", "all"], default="paper")
     v.add_argument("--max-configurations", type=int, default=5_000_000)
-    v.add_argument("--max-states", type=int, default=None, help="product state budget")
+    _budget_options(v)
     v.add_argument("--json", action="store_true", help="print one JSON object")
     v.set_defaults(func=_cmd_verify)
     d = sub.add_parser("sensors", help="find a small sensor set that keeps the controller correct")
     d.add_argument("model", help="a scenario (.toml) or a game file (.json)")
     d.add_argument("--mode", choices=["paper", "rank", "greedy"], default="paper")
     d.add_argument("--max-configurations", type=int, default=5_000_000)
-    d.add_argument("--max-states", type=int, default=None, help="product state budget")
+    _budget_options(d)
     d.add_argument("--steps", type=int, default=1000, help="steps per simulation of the comparison")
     d.add_argument("--seeds", type=int, default=5, help="simulations per sensor set")
     d.add_argument("--json", action="store_true", help="print one JSON object")

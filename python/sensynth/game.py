@@ -721,20 +721,39 @@ class Game:
         return f"Game({kind}, {self.num_states} states, {self.num_edges} edges)"
 
 
-def product(arena: Arena, spec: str | Automaton, *, max_states: int | None = None) -> Game:
+def default_memory_budget() -> int | None:
+    """Bytes a game may take by default: 80% of the machine's physical memory."""
+    try:
+        import os
+
+        return int(0.8 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+        return None
+
+
+def product(
+    arena: Arena,
+    spec: str | Automaton,
+    *,
+    max_states: int | None = None,
+    max_memory: int | None = None,
+) -> Game:
     """The reachable product game G = M ⋉ A_φ.
 
     Args:
         arena: The arena M.
         spec: An LTL formula over the arena's propositions, or an :class:`Automaton`.
         max_states: Budget on product states (:class:`BudgetError` past it).
+        max_memory: Budget in bytes on the game's memory (default: 80% of physical
+            memory); checked after the reachability pass, before the game is allocated.
 
     Raises:
         SpecError: Unknown proposition, or no deterministic Büchi automaton.
-        BudgetError: More than ``max_states`` product states.
+        BudgetError: More than ``max_states`` product states, or over the memory budget.
     """
     aut = translate(spec, props=arena.props) if isinstance(spec, str) else spec
-    core = _core.Game.product(arena.core, aut.core, max_states)
+    budget = max_memory if max_memory is not None else default_memory_budget()
+    core = _core.Game.product(arena.core, aut.core, max_states, budget)
     return Game(core, arena=arena, automaton=aut)
 
 

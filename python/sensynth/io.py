@@ -189,7 +189,7 @@ def load_arena(path: str | Path) -> tuple[Arena, str | Any]:
     return arena, spec
 
 
-def load(path: str | Path, *, max_states: int | None = None) -> Game:
+def load(path: str | Path, *, max_states: int | None = None, max_memory: int | None = None) -> Game:
     """Read a game file; for ``kind: "arena"`` build the product with its spec.
 
     Raises:
@@ -201,7 +201,7 @@ def load(path: str | Path, *, max_states: int | None = None) -> Game:
     if doc["kind"] == "arena":
         arena, spec = load_arena(path)
         try:
-            return product(arena, spec, max_states=max_states)
+            return product(arena, spec, max_states=max_states, max_memory=max_memory)
         except SensynthError as e:
             raise type(e)(f"{p}: {e}") from None
     c = _parse_common(p, doc)

@@ -28,8 +28,15 @@ pub fn letters(arena: &Arena, dba: &Dba) -> Result<Vec<u32>> {
         .collect())
 }
 
+/// Bytes of a game with `n` states and `m` edges as built here (forward and reverse CSR,
+/// owner, observation, provenance and sensing keys), used for the memory budget.
+pub fn estimated_bytes(n: u64, m: u64) -> u64 {
+    m * 12 + n * 29
+}
+
 /// Build the reachable product of `arena` and `dba`. `max_states` bounds the number of
-/// product states (error [`Error::BudgetExceeded`] past it, nothing returned).
+/// product states and `max_bytes` the memory of the result ([`estimated_bytes`]): past
+/// either, [`Error::BudgetExceeded`] and nothing is allocated for the game.
 ///
 /// Three passes over the pair space S × H, in which pair (s, h) has index s·|H| + h:
 /// (1) breadth-first reachability from the initial pairs into a bitset (|S|·|H| bits);
@@ -37,17 +44,27 @@ pub fn letters(arena: &Arena, dba: &Dba) -> Result<Vec<u32>> {
 /// numbered by arena state, then automaton state; (3) the row offsets (a row has its arena
 /// state's degree); (4) the rows, in parallel over chunks of ids, reading the arena's CSR
 /// sequentially. Nothing of size |S|·|H| words is allocated.
-pub fn product(arena: &Arena, dba: &Dba, max_states: Option<u64>) -> Result<Game> {
+pub fn product(
+    arena: &Arena,
+    dba: &Dba,
+    max_states: Option<u64>,
+    max_bytes: Option<u64>,
+) -> Result<Game> {
     let letter = letters(arena, dba)?;
     let g = &arena.graph;
     let nh = dba.num_states();
-    let limit = max_states.unwrap_or(u32::MAX as u64 - 1).min(u32::MAX as u64 - 1);
+    let limit = max_states
+        .unwrap_or(u32::MAX as u64 - 1)
+        .min(u32::MAX as u64 - 1);
     let num_pairs = g.num_states() * nh;
     let words = num_pairs.div_ceil(64);
     let mut seen = vec![0u64; words];
     let mut count: u64 = 0;
     let mut queue: Vec<u64> = Vec::new();
-    let over = || Error::BudgetExceeded { what: "number of product states".into(), limit };
+    let over = || Error::BudgetExceeded {
+        what: "number of product states".into(),
+        limit,
+    };
     let mut initial_pairs = Vec::with_capacity(g.initial.len());
     for &s0 in &g.initial {
         let h = dba.step(dba.initial, letter[s0 as usize]);
@@ -88,8 +105,20 @@ pub fn product(arena: &Arena, dba: &Dba, max_states: Option<u64>) -> Result<Game
         }
     }
     drop(queue);
+    if let Some(limit) = max_bytes {
+        let need = estimated_bytes(count, num_edges);
+        if need > limit {
+            return Err(Error::BudgetExceeded {
+                what: format!("memory of the product game ({count} states, {num_edges} edges, about {need} bytes)"),
+                limit,
+            });
+        }
+    }
     if num_edges >= u32::MAX as u64 {
-        return Err(Error::BudgetExceeded { what: "number of product edges".into(), limit: u32::MAX as u64 - 1 });
+        return Err(Error::BudgetExceeded {
+            what: "number of product edges".into(),
+            limit: u32::MAX as u64 - 1,
+        });
     }
     // Pass 2: rank of each word's first pair.
     let mut base = vec![0u32; words];
@@ -125,7 +154,9 @@ pub fn product(arena: &Arena, dba: &Dba, max_states: Option<u64>) -> Result<Game
     let m = off as usize;
     let mut action = vec![0u32; m];
     let mut dst = vec![0u32; m];
-    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).clamp(1, 8);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 8);
     let threads = if m < 1 << 16 { 1 } else { threads };
     let mut bounds = vec![0usize];
     for t in 1..threads {
@@ -142,7 +173,8 @@ pub fn product(arena: &Arena, dba: &Dba, max_states: Option<u64>) -> Result<Game
             let (dst_chunk, dr) = std::mem::take(&mut dst_rest).split_at_mut(len);
             act_rest = ar;
             dst_rest = dr;
-            let (arena_state, dba_state, letter, id_of) = (&arena_state, &dba_state, &letter, &id_of);
+            let (arena_state, dba_state, letter, id_of) =
+                (&arena_state, &dba_state, &letter, &id_of);
             scope.spawn(move || {
                 let mut k = 0;
                 for id in a..b {

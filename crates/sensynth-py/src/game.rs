@@ -319,16 +319,17 @@ impl Game {
 
     /// The reachable product of an arena and a DBA.
     #[staticmethod]
-    #[pyo3(signature = (arena, dba, max_states=None))]
+    #[pyo3(signature = (arena, dba, max_states=None, max_bytes=None))]
     fn product(
         py: Python<'_>,
         arena: &Arena,
         dba: &Dba,
         max_states: Option<u64>,
+        max_bytes: Option<u64>,
     ) -> PyResult<Self> {
         let (a, d) = (arena.inner.clone(), dba.inner.clone());
         let g = py
-            .detach(move || sensynth_core::product::product(&a, &d, max_states))
+            .detach(move || sensynth_core::product::product(&a, &d, max_states, max_bytes))
             .py()?;
         Ok(Game { inner: Arc::new(g) })
     }

@@ -133,6 +133,10 @@ class Gridworld:
             np.array(sorted(set(w.region)), dtype=np.int64).reshape(-1, 2) for w in self.wumpuses
         ]
 
+    @cached_property
+    def _wumpus_lookup(self) -> list[dict[Cell, int]]:
+        return [{(x, y): j for j, (x, y) in enumerate(c.tolist())} for c in self._wumpus_cells]
+
     @property
     def num_free(self) -> int:
         """R: number of free cells."""
@@ -174,10 +178,10 @@ class Gridworld:
             raise ModelError(f"gridworld: robot cell {robot} is not free")
         w = 0
         for i, c in enumerate(wumpus):
-            cells = [tuple(x) for x in self._wumpus_cells[i].tolist()]
-            if tuple(c) not in cells:
+            local = self._wumpus_lookup[i].get(tuple(c))
+            if local is None:
                 raise ModelError(f"gridworld: {tuple(c)} is not in Wumpus {i}'s region")
-            w += cells.index(tuple(c)) * int(self._radix[i])
+            w += local * int(self._radix[i])
         return (turn * self.num_free + r) * self.num_configs + w
 
     def decode(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -228,11 +232,32 @@ class Gridworld:
         out[~valid] = -1
         return out
 
-    def arena(self) -> Arena:
-        """Build the arena (all states, vectorised; ids and edges as uint32)."""
+    def estimated_arena_bytes(self) -> int:
+        """Peak bytes of building the arena (numpy arrays and the Rust copy)."""
+        R, K = self.num_free, self.num_configs
+        moves = len(ROBOT_MOVES) + len(WUMPUS_MOVES) ** len(self.wumpuses)
+        return 2 * R * K * (30 + 28 * moves // 2)
+
+    def arena(self, *, max_memory: int | None = None) -> Arena:
+        """Build the arena (all states, vectorised; ids and edges as uint32).
+
+        Raises:
+            BudgetError: The build would need more than ``max_memory`` bytes (default: 80%
+                of physical memory), estimated before anything is allocated.
+        """
+        from ..errors import BudgetError
+        from ..game import default_memory_budget
+
         R, K = self.num_free, self.num_configs
         if 2 * R * K >= 2**32 - 1:
             raise ModelError(f"gridworld: {2 * R * K} states do not fit 32-bit ids")
+        budget = max_memory if max_memory is not None else default_memory_budget()
+        need = self.estimated_arena_bytes()
+        if budget is not None and need > budget:
+            raise BudgetError(
+                f"gridworld: the arena ({2 * R * K:,} states) needs about {need / 2**30:.1f} GiB, "
+                f"over the memory budget of {budget / 2**30:.1f} GiB"
+            )
         fc = self.free_cells
         n = 2 * R * K
         u32 = np.uint32
@@ -243,21 +268,40 @@ class Gridworld:
         tgt = np.full(tx.shape, -1, dtype=np.int64)
         tgt[inside] = self._cell_index[tx[inside], ty[inside]]
         r_idx, a_idx = np.nonzero(tgt >= 0)
-        w_all = np.arange(K, dtype=u32)
-        sys_src = ((r_idx.astype(u32) * u32(K))[:, None] + w_all[None, :]).ravel()
-        sys_dst = ((u32(R * K) + tgt[r_idx, a_idx].astype(u32) * u32(K))[:, None] + w_all[None, :]).ravel()
-        sys_act = np.repeat(a_idx.astype(u32), K)
-        # Wumpus moves: env state (1, r, w) -> (0, r, w').
         step = self._wumpus_step()
         w_idx, e_idx = np.nonzero(step >= 0)
+        m_sys, m_env = len(r_idx) * K, R * len(w_idx)
+        # Edge arrays are written in place (no concatenation copies): robot moves
+        # (0, r, w) -> (1, r', w), then Wumpus moves (1, r, w) -> (0, r, w').
+        src = np.empty(m_sys + m_env, dtype=u32)
+        dst = np.empty(m_sys + m_env, dtype=u32)
+        act = np.empty(m_sys + m_env, dtype=u32)
+        w_all = np.arange(K, dtype=u32)
+        shape_sys = (len(r_idx), K)
+        np.add(
+            (r_idx.astype(u32) * u32(K))[:, None],
+            w_all[None, :],
+            out=src[:m_sys].reshape(shape_sys),
+        )
+        np.add(
+            (u32(R * K) + tgt[r_idx, a_idx].astype(u32) * u32(K))[:, None],
+            w_all[None, :],
+            out=dst[:m_sys].reshape(shape_sys),
+        )
+        act[:m_sys].reshape(shape_sys)[:] = a_idx.astype(u32)[:, None]
         r_all = np.arange(R, dtype=u32) * u32(K)
-        env_src = (r_all[:, None] + (u32(R * K) + w_idx.astype(u32))[None, :]).ravel()
-        env_dst = (r_all[:, None] + step[w_idx, e_idx].astype(u32)[None, :]).ravel()
-        env_act = np.tile(e_idx.astype(u32), R)
-        src = np.concatenate([sys_src, env_src])
-        dst = np.concatenate([sys_dst, env_dst])
-        act = np.concatenate([sys_act, env_act])
-        del sys_src, sys_dst, sys_act, env_src, env_dst, env_act
+        shape_env = (R, len(w_idx))
+        np.add(
+            r_all[:, None],
+            (u32(R * K) + w_idx.astype(u32))[None, :],
+            out=src[m_sys:].reshape(shape_env),
+        )
+        np.add(
+            r_all[:, None],
+            step[w_idx, e_idx].astype(u32)[None, :],
+            out=dst[m_sys:].reshape(shape_env),
+        )
+        act[m_sys:].reshape(shape_env)[:] = e_idx.astype(u32)[None, :]
         owner = np.repeat(np.array([1, 2], dtype=np.uint8), R * K)
         # Per (robot cell, configuration) facts, then tiled over the two turns.
         props = sorted(self.regions) + ["crash"]
@@ -273,9 +317,13 @@ class Gridworld:
             wr = self._cell_index[cc[:, i, 0], cc[:, i, 1]]  # free-cell index of Wumpus i
             crash_rw[wr, np.arange(K)] = True
         labels[:, :, :, -1] = crash_rw[None, :, :]
-        obs = np.repeat(np.arange(2 * R, dtype=u32), K)
-        r_of = np.tile(np.repeat(np.arange(R, dtype=u32), K), 2)
-        w_of = np.tile(np.arange(K, dtype=u32), 2 * R)
+        obs = np.empty((2 * R, K), dtype=u32)
+        obs[:] = np.arange(2 * R, dtype=u32)[:, None]
+        r_of = np.empty((2, R, K), dtype=u32)
+        r_of[:] = np.arange(R, dtype=u32)[None, :, None]
+        w_of = np.empty((2 * R, K), dtype=u32)
+        w_of[:] = w_all[None, :]
+        obs, r_of, w_of = obs.reshape(-1), r_of.reshape(-1), w_of.reshape(-1)
         return Arena.from_arrays(
             owner=owner,
             src=src,

@@ -117,6 +117,8 @@ def run(
     game: Game | None = None,
     solution: Solution | None = None,
     planner: Planner | None = None,
+    max_states: int | None = None,
+    max_memory: int | None = None,
 ) -> ExperimentResult:
     """Build the product, solve it and simulate the composite controller.
 
@@ -127,11 +129,13 @@ def run(
         game: Reuse a built game (its build time is then reported as 0).
         solution: Reuse a solution.
         planner: Reuse a planner (and its sensing cache).
+        max_states: Budget on product states.
+        max_memory: Budget on memory, in bytes.
     """
     t0 = time.perf_counter()
     if game is None:
         with _timed(phase, "building the product game"):
-            game = scenario.game()
+            game = scenario.game(max_states=max_states, max_memory=max_memory)
     t1 = time.perf_counter()
     if solution is None:
         with _timed(phase, "solving the Büchi game"):

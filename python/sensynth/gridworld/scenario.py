@@ -229,12 +229,14 @@ class Scenario:
 
     @cached_property
     def arena(self) -> Arena:
-        """The arena (built once)."""
+        """The arena (built once, within the default memory budget)."""
         return self.world.arena()
 
-    def game(self, *, max_states: int | None = None) -> Game:
-        """The product game with the task."""
-        return product(self.arena, self.task, max_states=max_states)
+    def game(self, *, max_states: int | None = None, max_memory: int | None = None) -> Game:
+        """The product game with the task, within the state and memory budgets (bytes)."""
+        if max_memory is not None and "arena" not in self.__dict__:
+            self.__dict__["arena"] = self.world.arena(max_memory=max_memory)
+        return product(self.arena, self.task, max_states=max_states, max_memory=max_memory)
 
     def solve(self) -> tuple[Game, Solution]:
         """Build and solve the product game."""

@@ -91,7 +91,11 @@ impl Csr {
     /// From parts already in CSR form (offsets of length n + 1, rows sorted by action).
     pub(crate) fn from_parts(offsets: Vec<u32>, action: Vec<u32>, dst: Vec<u32>) -> Csr {
         debug_assert_eq!(offsets.last().copied().unwrap_or(0) as usize, dst.len());
-        Csr { offsets, action, dst }
+        Csr {
+            offsets,
+            action,
+            dst,
+        }
     }
 
     /// Number of nodes.

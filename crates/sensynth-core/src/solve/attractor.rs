@@ -63,7 +63,10 @@ pub fn attract(
             }
             ws.frontier.push(q);
         } else if game.owner(q) != player {
-            let c = g.edges(q).filter(|&e| domain.contains(g.dst(e) as usize)).count() as u32;
+            let c = g
+                .edges(q)
+                .filter(|&e| domain.contains(g.dst(e) as usize))
+                .count() as u32;
             ws.count[q as usize] = c;
             if c == 0 {
                 ws.vacuous.push(q);
@@ -118,6 +121,18 @@ pub fn attractor(game: &Game, player: Player, target: &StateSet, domain: &StateS
     let mut ws = Workspace::default();
     let mut set = StateSet::new(0);
     let mut layer = Vec::new();
-    let num_layers = attract(game, player, target, domain, &mut ws, &mut set, Some(&mut layer));
-    Attractor { set, layer, num_layers }
+    let num_layers = attract(
+        game,
+        player,
+        target,
+        domain,
+        &mut ws,
+        &mut set,
+        Some(&mut layer),
+    );
+    Attractor {
+        set,
+        layer,
+        num_layers,
+    }
 }

@@ -98,7 +98,15 @@ pub fn solve_buchi(game: &Game) -> Solution {
         }
     }
     let mut rank = Vec::new();
-    let num_layers = attract(game, Player::System, &w0, &z, &mut ws, &mut y, Some(&mut rank));
+    let num_layers = attract(
+        game,
+        Player::System,
+        &w0,
+        &z,
+        &mut ws,
+        &mut y,
+        Some(&mut rank),
+    );
     debug_assert_eq!(y.count(), z.count());
     drop(ws);
     let mut strategy = vec![NO_ACTION; n];
