@@ -15,8 +15,12 @@
 //! its exact depth and sensor once solved, "unsolvable" when no depth works, or a proven lower
 //! bound, so a shallow answer is found without exploring deep alternatives. Only distinct
 //! splits are branched on: sensors that cut the queried belief the same way, or into
-//! complementary parts, are one branch, and sensors that do not cut it are dropped. Ties go to
-//! the smallest sensor index. The optimal strategy tree of every answered query is kept in a
+//! complementary parts, are one branch, and sensors that do not cut it are dropped. Splits
+//! are tried most promising first (in the paper's mode: most conflicting pairs separated;
+//! otherwise: most balanced), then by sensor index; among the sensors reaching the minimal
+//! depth, f_S takes the first in that order (deterministic, so f_S is a function of the
+//! belief). In the paper's mode a greedy clique of the conflict graph gives a lower bound
+//! ⌈log₂ clique⌉ that prunes the deepening. The optimal strategy tree of every answered query is kept in a
 //! cache keyed by belief (the paper's Remark), which can be saved and loaded. A node budget
 //! bounds each query.
 //!
@@ -69,6 +73,7 @@ trait Mask: Clone + Eq + Hash {
     fn is_subset(&self, o: &Self) -> bool;
     fn contains(&self, i: usize) -> bool;
     fn first(&self) -> usize;
+    fn count(&self) -> usize;
     fn for_each(&self, f: impl FnMut(usize) -> bool) -> bool;
 }
 
@@ -108,6 +113,10 @@ impl Mask for u128 {
     #[inline]
     fn first(&self) -> usize {
         self.trailing_zeros() as usize
+    }
+    #[inline]
+    fn count(&self) -> usize {
+        self.count_ones() as usize
     }
     #[inline]
     fn for_each(&self, mut f: impl FnMut(usize) -> bool) -> bool {
@@ -158,6 +167,9 @@ impl Mask for Wide {
         }
         usize::MAX
     }
+    fn count(&self) -> usize {
+        self.0.iter().map(|w| w.count_ones() as usize).sum()
+    }
     fn for_each(&self, mut f: impl FnMut(usize) -> bool) -> bool {
         for (k, &w) in self.0.iter().enumerate() {
             let mut w = w;
@@ -179,8 +191,8 @@ struct Search<'a, M: Mask> {
     states: &'a [u32],
     /// Usable sensors: (index, truth mask, enabled mask), distinct cuts of the root.
     sensors: Vec<(u32, M, M)>,
-    /// Paper mode: positions conflicting with each position; `bad` holds the positions
-    /// outside Win₁ or without a WS action.
+    /// Paper mode: positions conflicting with each position. `bad` (every mode) holds the
+    /// positions outside Win₁ or without a WS action.
     conflict: Vec<M>,
     bad: M,
     memo: FxHashMap<M, Entry>,
@@ -231,13 +243,15 @@ impl<'a, M: Mask> Search<'a, M> {
         }
         let mut conflict = Vec::new();
         let mut bad = M::empty(words);
+        // A state outside Win₁ stays in some part of any split, and no part holding it is in
+        // Reach (in every mode): such beliefs are unsolvable at once.
+        for (i, &q) in states.iter().enumerate() {
+            if !tables.is_winning(q) || tables.ws(q) == u32::MAX {
+                bad.set(i);
+            }
+        }
         if mode == ProgressMode::Paper {
             conflict = vec![M::empty(words); n];
-            for (i, &q) in states.iter().enumerate() {
-                if !tables.is_winning(q) || tables.ws(q) == u32::MAX {
-                    bad.set(i);
-                }
-            }
             for (i, &q) in states.iter().enumerate() {
                 let a = tables.ws(q);
                 if a == u32::MAX {
@@ -282,8 +296,10 @@ impl<'a, M: Mask> Search<'a, M> {
         self.tables.is_defined(&ids, self.mode)
     }
 
+    /// Distinct splits of `b`, most promising first: in the paper's mode by the number of
+    /// conflicting pairs they separate, otherwise by balance; then by sensor index.
     fn splits(&self, b: &M) -> Vec<(u32, M, M)> {
-        let mut out: Vec<(u32, M, M)> = Vec::new();
+        let mut out: Vec<(u64, u32, M, M)> = Vec::new();
         let first = b.first();
         for (i, t, en) in &self.sensors {
             if !b.is_subset(en) {
@@ -295,12 +311,41 @@ impl<'a, M: Mask> Search<'a, M> {
             }
             let ff = b.andnot(t);
             let key = if tt.contains(first) { &tt } else { &ff };
-            if out.iter().any(|(_, a, c)| a == key || c == key) {
+            if out.iter().any(|(_, _, a, c)| a == key || c == key) {
                 continue;
             }
-            out.push((*i, tt, ff));
+            let score = if self.mode == ProgressMode::Paper {
+                let mut sep = 0u64;
+                tt.for_each(|k| {
+                    sep += self.conflict[k].and(&ff).count() as u64;
+                    true
+                });
+                sep
+            } else {
+                tt.count().min(ff.count()) as u64
+            };
+            out.push((score, *i, tt, ff));
         }
-        out
+        out.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        out.into_iter().map(|(_, i, t, f)| (i, t, f)).collect()
+    }
+
+    /// A lower bound on depth(b) for a belief outside Reach: in the paper's mode, d sensing
+    /// actions leave at most 2^d parts, each free of conflicts, so a clique of c pairwise
+    /// conflicting states needs d ≥ ⌈log₂ c⌉ (the clique is found greedily).
+    fn lower_bound(&self, b: &M) -> u32 {
+        if self.mode != ProgressMode::Paper {
+            return 1;
+        }
+        let mut clique: Vec<usize> = Vec::new();
+        b.for_each(|i| {
+            if clique.iter().all(|&j| self.conflict[i].contains(j)) {
+                clique.push(i);
+            }
+            true
+        });
+        let c = clique.len().max(2) as u32;
+        32 - (c - 1).leading_zeros()
     }
 
     fn solve(&mut self, b: &M, limit: u32) -> std::result::Result<Found, OverBudget> {
@@ -334,7 +379,11 @@ impl<'a, M: Mask> Search<'a, M> {
                     );
                     return Ok(Found::Solved(0));
                 }
-                1
+                if b.intersects(&self.bad) {
+                    self.memo.insert(b.clone(), Entry::Unsolvable);
+                    return Ok(Found::Fail { cutoff: false });
+                }
+                self.lower_bound(b)
             }
         };
         let splits = self.splits(b);
