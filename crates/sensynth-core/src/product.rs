@@ -9,7 +9,7 @@
 
 use crate::automaton::Dba;
 use crate::error::{Error, Result};
-use crate::game::{Arena, Game, Origin, TurnGraph};
+use crate::game::{Arena, Game, Origin, Player, TurnGraph};
 use crate::stateset::StateSet;
 
 /// The automaton letter L(s) of every arena state: bit i is the truth of `dba.aps[i]`.
@@ -32,6 +32,106 @@ pub fn letters(arena: &Arena, dba: &Dba) -> Result<Vec<u32>> {
 /// owner, observation, provenance and sensing keys), used for the memory budget.
 pub fn estimated_bytes(n: u64, m: u64) -> u64 {
     m * 12 + n * 29
+}
+
+/// `input.map(f)`, split over the available cores.
+fn par_map<T: Send + Copy>(input: &[u32], fill: T, f: impl Fn(u32) -> T + Sync) -> Vec<T> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 8);
+    let mut out = vec![fill; input.len()];
+    let size = input.len().div_ceil(threads).max(1 << 16);
+    std::thread::scope(|scope| {
+        for (i, o) in input.chunks(size).zip(out.chunks_mut(size)) {
+            let f = &f;
+            scope.spawn(move || {
+                for (x, y) in i.iter().zip(o.iter_mut()) {
+                    *y = f(*x);
+                }
+            });
+        }
+    });
+    out
+}
+
+/// Pass 1: the pairs reachable from `initial`, as a bitset, with their number and the
+/// number of product edges. Level-synchronous breadth-first search, each level split over
+/// the available cores; the bitset is updated with atomic `fetch_or`, so a pair is claimed
+/// by one thread only and the result does not depend on the schedule. None when more than
+/// `limit` pairs are reachable.
+fn reachable_pairs(
+    g: &TurnGraph,
+    dba: &Dba,
+    letter: &[u32],
+    words: usize,
+    initial: &[u64],
+    limit: u64,
+) -> Option<(Vec<u64>, u64, u64)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let nh = dba.num_states() as u64;
+    let seen: Vec<AtomicU64> = (0..words).map(|_| AtomicU64::new(0)).collect();
+    let claim = |p: u64| -> bool {
+        let (w, b) = ((p >> 6) as usize, 1u64 << (p & 63));
+        seen[w].load(Ordering::Relaxed) & b == 0 && seen[w].fetch_or(b, Ordering::Relaxed) & b == 0
+    };
+    let mut frontier: Vec<u64> = Vec::new();
+    for &p in initial {
+        if claim(p) {
+            frontier.push(p);
+        }
+    }
+    let mut count = frontier.len() as u64;
+    let mut num_edges = 0u64;
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 8);
+    let expand = |chunk: &[u64]| -> (Vec<u64>, u64) {
+        let mut next = Vec::new();
+        let mut edges = 0u64;
+        for &p in chunk {
+            let (s, h) = ((p / nh) as u32, (p % nh) as u32);
+            for e in g.graph.edges(s) {
+                let s2 = g.graph.dst(e);
+                let p2 = s2 as u64 * nh + dba.step(h, letter[s2 as usize]) as u64;
+                edges += 1;
+                if claim(p2) {
+                    next.push(p2);
+                }
+            }
+        }
+        (next, edges)
+    };
+    while !frontier.is_empty() {
+        let parts: Vec<(Vec<u64>, u64)> = if threads == 1 || frontier.len() < 4096 {
+            vec![expand(&frontier)]
+        } else {
+            let size = frontier.len().div_ceil(threads);
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = frontier
+                    .chunks(size)
+                    .map(|c| scope.spawn(move || expand(c)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    .collect()
+            })
+        };
+        frontier = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+        for (next, edges) in parts {
+            num_edges += edges;
+            frontier.extend(next);
+        }
+        count += frontier.len() as u64;
+        if count > limit {
+            return None;
+        }
+    }
+    Some((
+        seen.into_iter().map(AtomicU64::into_inner).collect(),
+        count,
+        num_edges,
+    ))
 }
 
 /// Build the reachable product of `arena` and `dba`. `max_states` bounds the number of
@@ -58,9 +158,6 @@ pub fn product(
         .min(u32::MAX as u64 - 1);
     let num_pairs = g.num_states() * nh;
     let words = num_pairs.div_ceil(64);
-    let mut seen = vec![0u64; words];
-    let mut count: u64 = 0;
-    let mut queue: Vec<u64> = Vec::new();
     let over = || Error::BudgetExceeded {
         what: "number of product states".into(),
         limit,
@@ -68,43 +165,10 @@ pub fn product(
     let mut initial_pairs = Vec::with_capacity(g.initial.len());
     for &s0 in &g.initial {
         let h = dba.step(dba.initial, letter[s0 as usize]);
-        let p = s0 as u64 * nh as u64 + h as u64;
-        initial_pairs.push(p);
-        if seen[(p >> 6) as usize] & (1 << (p & 63)) == 0 {
-            seen[(p >> 6) as usize] |= 1 << (p & 63);
-            count += 1;
-            queue.push(p);
-        }
+        initial_pairs.push(s0 as u64 * nh as u64 + h as u64);
     }
-    // Pass 1: reachability. The queue is consumed from the front; it holds each pair once.
-    let mut head = 0;
-    let mut num_edges: u64 = 0;
-    while head < queue.len() {
-        let p = queue[head];
-        head += 1;
-        let (s, h) = ((p / nh as u64) as u32, (p % nh as u64) as u32);
-        for e in g.graph.edges(s) {
-            let s2 = g.graph.dst(e);
-            let h2 = dba.step(h, letter[s2 as usize]);
-            let p2 = s2 as u64 * nh as u64 + h2 as u64;
-            let (w, b) = ((p2 >> 6) as usize, p2 & 63);
-            num_edges += 1;
-            if seen[w] & (1 << b) == 0 {
-                seen[w] |= 1 << b;
-                count += 1;
-                if count > limit {
-                    return Err(over());
-                }
-                queue.push(p2);
-            }
-        }
-        if head > 1 << 16 && head * 2 > queue.len() {
-            // Drop the consumed prefix so the queue stays at most twice the frontier.
-            queue.drain(..head);
-            head = 0;
-        }
-    }
-    drop(queue);
+    let (seen, count, num_edges) =
+        reachable_pairs(g, dba, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
     if let Some(limit) = max_bytes {
         let need = estimated_bytes(count, num_edges);
         if need > limit {
@@ -194,8 +258,8 @@ pub fn product(
     let mut initial: Vec<u32> = initial_pairs.iter().map(|&p| id_of(p)).collect();
     drop(base);
     drop(seen);
-    let owner = arena_state.iter().map(|&s| g.owner[s as usize]).collect();
-    let obs = arena_state.iter().map(|&s| g.obs[s as usize]).collect();
+    let owner = par_map(&arena_state, Player::System, |s| g.owner[s as usize]);
+    let obs = par_map(&arena_state, 0, |s| g.obs[s as usize]);
     let mut accepting = StateSet::new(arena_state.len());
     for (q, &h) in dba_state.iter().enumerate() {
         if dba.is_accepting(h) {
@@ -212,7 +276,8 @@ pub fn product(
         sys_actions: g.sys_actions.clone(),
         env_actions: g.env_actions.clone(),
     };
-    let sensors = arena.sensors.lift(&arena_state);
+    let arena_state = std::sync::Arc::new(arena_state);
+    let sensors = arena.sensors.lift(arena_state.clone());
     let rev = graph.graph.reverse();
     Ok(Game {
         graph,

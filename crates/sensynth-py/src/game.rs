@@ -27,8 +27,8 @@ fn build_sensors(
         .map(|a| slice(a, "enable_key").map(|s| s.to_vec()))
         .transpose()?;
     let mut sensors = Sensors::none(num_states);
-    sensors.truth_key = tk;
-    sensors.enable_key = ek;
+    sensors.truth_key = tk.map(Arc::new);
+    sensors.enable_key = ek.map(Arc::new);
     if names.is_empty() {
         if let Some(k) = &sensors.truth_key {
             sensors.num_truth_keys = k.iter().map(|&v| v as usize + 1).max().unwrap_or(0);

@@ -178,24 +178,75 @@ impl Csr {
         out
     }
 
-    /// The predecessor index, by a counting sort on targets.
+    /// The predecessor index, by a counting sort on targets. The targets are split into one
+    /// range per core; each thread counts and fills the predecessor lists of its own range
+    /// (scanning every edge in source order, so each list is sorted by source).
     pub fn reverse(&self) -> Reverse {
         let n = self.num_nodes();
+        let m = self.dst.len();
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |t| t.get())
+            .clamp(1, 8);
+        let threads = if m < 1 << 18 { 1 } else { threads };
+        let bounds: Vec<usize> = (0..=threads).map(|t| n * t / threads).collect();
+        // Counts: offsets[d + 1] = in-degree of d, each thread on its own slice.
         let mut offsets = vec![0u32; n + 1];
-        for &d in &self.dst {
-            offsets[d as usize + 1] += 1;
+        {
+            let mut rest = &mut offsets[1..];
+            let mut slices = Vec::with_capacity(threads);
+            for t in 0..threads {
+                let (a, b) = std::mem::take(&mut rest).split_at_mut(bounds[t + 1] - bounds[t]);
+                slices.push((bounds[t], a));
+                rest = b;
+            }
+            std::thread::scope(|scope| {
+                for (lo, slice) in slices {
+                    let dst = &self.dst;
+                    scope.spawn(move || {
+                        let hi = lo + slice.len();
+                        for &d in dst.iter() {
+                            let d = d as usize;
+                            if d >= lo && d < hi {
+                                slice[d - lo] += 1;
+                            }
+                        }
+                    });
+                }
+            });
         }
         for i in 0..n {
             offsets[i + 1] += offsets[i];
         }
-        let mut fill = offsets.clone();
-        let mut src = vec![0u32; self.dst.len()];
-        for q in 0..n {
-            for e in self.edges(q as u32) {
-                let d = self.dst[e] as usize;
-                src[fill[d] as usize] = q as u32;
-                fill[d] += 1;
+        let mut src = vec![0u32; m];
+        {
+            let mut rest = &mut src[..];
+            let mut parts = Vec::with_capacity(threads);
+            for t in 0..threads {
+                let len = (offsets[bounds[t + 1]] - offsets[bounds[t]]) as usize;
+                let (a, b) = std::mem::take(&mut rest).split_at_mut(len);
+                parts.push((bounds[t], bounds[t + 1], a));
+                rest = b;
             }
+            let offsets = &offsets;
+            std::thread::scope(|scope| {
+                for (lo, hi, part) in parts {
+                    scope.spawn(move || {
+                        let base = offsets[lo];
+                        let mut fill: Vec<u32> =
+                            offsets[lo..hi].iter().map(|&o| o - base).collect();
+                        for q in 0..n {
+                            for e in self.edges(q as u32) {
+                                let d = self.dst[e] as usize;
+                                if d >= lo && d < hi {
+                                    let f = &mut fill[d - lo];
+                                    part[*f as usize] = q as u32;
+                                    *f += 1;
+                                }
+                            }
+                        }
+                    });
+                }
+            });
         }
         Reverse { offsets, src }
     }

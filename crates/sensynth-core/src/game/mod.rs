@@ -259,7 +259,7 @@ pub fn check_observations(owner: &[Player], obs: &[u32]) -> Result<()> {
 #[derive(Clone, Debug)]
 pub struct Origin {
     /// Arena state of every game state.
-    pub arena_state: Vec<u32>,
+    pub arena_state: std::sync::Arc<Vec<u32>>,
     /// Automaton state of every game state.
     pub dba_state: Vec<u32>,
     /// Number of automaton states.

@@ -7,6 +7,7 @@
 
 use crate::error::{Error, Result};
 use crate::stateset::StateSet;
+use std::sync::Arc;
 
 /// One sensing action.
 #[derive(Clone, Debug)]
@@ -20,12 +21,17 @@ pub struct Sensor {
 }
 
 /// The sensing actions of an arena or game, with their key maps.
+///
+/// Key maps are shared (`Arc`), so lifting sensors to a product or selecting a subset copies
+/// no per-state array: a lifted state first goes through `via` (product state → arena state).
 #[derive(Clone, Debug, Default)]
 pub struct Sensors {
-    /// Truth key of each state; `None` means the state id itself.
-    pub truth_key: Option<Vec<u32>>,
-    /// Enable key of each state; `None` means the state id itself.
-    pub enable_key: Option<Vec<u32>>,
+    /// State map applied before the keys (product state → arena state); `None`: identity.
+    pub via: Option<Arc<Vec<u32>>>,
+    /// Truth key of each (mapped) state; `None` means the state id itself.
+    pub truth_key: Option<Arc<Vec<u32>>>,
+    /// Enable key of each (mapped) state; `None` means the state id itself.
+    pub enable_key: Option<Arc<Vec<u32>>>,
     /// Number of distinct truth keys (size of each `truth` mask).
     pub num_truth_keys: usize,
     /// Number of distinct enable keys.
@@ -55,17 +61,22 @@ impl Sensors {
     }
 
     #[inline]
-    fn tkey(&self, q: u32) -> usize {
-        self.truth_key
+    fn mapped(&self, q: u32) -> usize {
+        self.via
             .as_ref()
-            .map_or(q as usize, |k| k[q as usize] as usize)
+            .map_or(q as usize, |v| v[q as usize] as usize)
+    }
+
+    #[inline]
+    fn tkey(&self, q: u32) -> usize {
+        let s = self.mapped(q);
+        self.truth_key.as_ref().map_or(s, |k| k[s] as usize)
     }
 
     #[inline]
     fn ekey(&self, q: u32) -> usize {
-        self.enable_key
-            .as_ref()
-            .map_or(q as usize, |k| k[q as usize] as usize)
+        let s = self.mapped(q);
+        self.enable_key.as_ref().map_or(s, |k| k[s] as usize)
     }
 
     /// Does the formula of sensor `i` hold at `q`?
@@ -105,16 +116,29 @@ impl Sensors {
 
     /// Check sizes against `num_states` states and the uniqueness of names.
     pub fn check(&self, num_states: usize) -> Result<()> {
+        let domain = match &self.via {
+            Some(v) => {
+                if v.len() != num_states {
+                    return Err(Error::LengthMismatch {
+                        what: "sensor state map".into(),
+                        expected: num_states,
+                        got: v.len(),
+                    });
+                }
+                v.iter().map(|&x| x as usize + 1).max().unwrap_or(0)
+            }
+            None => num_states,
+        };
         for (what, key, nk) in [
             ("sensor truth keys", &self.truth_key, self.num_truth_keys),
             ("sensor enable keys", &self.enable_key, self.num_enable_keys),
         ] {
             match key {
                 Some(k) => {
-                    if k.len() != num_states {
+                    if k.len() < domain || (self.via.is_none() && k.len() != num_states) {
                         return Err(Error::LengthMismatch {
                             what: what.into(),
-                            expected: num_states,
+                            expected: domain,
                             got: k.len(),
                         });
                     }
@@ -125,10 +149,10 @@ impl Sensors {
                     }
                 }
                 None => {
-                    if nk != num_states {
+                    if nk < domain {
                         return Err(Error::LengthMismatch {
                             what: what.into(),
-                            expected: num_states,
+                            expected: domain,
                             got: nk,
                         });
                     }
@@ -164,31 +188,24 @@ impl Sensors {
     }
 
     /// The same sensors seen through a state map (`map[q]` = the state of the original model
-    /// that `q` stands for), as when lifting arena sensors to the product.
-    pub fn lift(&self, map: &[u32]) -> Sensors {
-        let compose = |key: &Option<Vec<u32>>| -> Vec<u32> {
-            match key {
-                None => map.to_vec(),
-                Some(k) => map.iter().map(|&s| k[s as usize]).collect(),
-            }
+    /// that `q` stands for), as when lifting arena sensors to the product. Nothing per state
+    /// is copied: the map is shared.
+    pub fn lift(&self, map: Arc<Vec<u32>>) -> Sensors {
+        let via = match &self.via {
+            None => map,
+            Some(v) => Arc::new(map.iter().map(|&s| v[s as usize]).collect()),
         };
         Sensors {
-            truth_key: Some(compose(&self.truth_key)),
-            enable_key: Some(compose(&self.enable_key)),
-            num_truth_keys: self.num_truth_keys,
-            num_enable_keys: self.num_enable_keys,
-            sensors: self.sensors.clone(),
+            via: Some(via),
+            ..self.clone()
         }
     }
 
     /// A subset of the sensors, by index (for sensor design).
     pub fn select(&self, keep: &[usize]) -> Sensors {
         Sensors {
-            truth_key: self.truth_key.clone(),
-            enable_key: self.enable_key.clone(),
-            num_truth_keys: self.num_truth_keys,
-            num_enable_keys: self.num_enable_keys,
             sensors: keep.iter().map(|&i| self.sensors[i].clone()).collect(),
+            ..self.clone()
         }
     }
 

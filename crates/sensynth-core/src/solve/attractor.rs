@@ -23,6 +23,11 @@ pub struct Attractor {
     pub num_layers: u32,
 }
 
+// Status words of `Workspace::count` besides the counters of opponent states.
+const OUT: u32 = u32::MAX;
+const PLAYER: u32 = u32::MAX - 1;
+const DONE: u32 = u32::MAX - 2;
+
 /// Reusable buffers of [`attract`].
 #[derive(Default)]
 pub struct Workspace {
@@ -55,23 +60,59 @@ pub fn attract(
     }
     ws.frontier.clear();
     ws.vacuous.clear();
-    for q in domain.iter() {
-        if target.contains(q as usize) {
+    // Initial counters, split over the cores by ranges of states (each thread writes its own
+    // counters and lists; the lists are concatenated in range order).
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 8);
+    let threads = if n < 1 << 16 { 1 } else { threads };
+    let chunk = n.div_ceil(threads).max(1);
+    let parts: Vec<(Vec<u32>, Vec<u32>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = ws
+            .count
+            .chunks_mut(chunk)
+            .enumerate()
+            .map(|(t, counts)| {
+                scope.spawn(move || {
+                    let (mut targets, mut vacuous) = (Vec::new(), Vec::new());
+                    let lo = t * chunk;
+                    for (k, c) in counts.iter_mut().enumerate() {
+                        let q = (lo + k) as u32;
+                        if !domain.contains(q as usize) {
+                            *c = OUT;
+                        } else if target.contains(q as usize) {
+                            *c = DONE;
+                            targets.push(q);
+                        } else if game.owner(q) == player {
+                            *c = PLAYER;
+                        } else {
+                            *c = g
+                                .edges(q)
+                                .filter(|&e| domain.contains(g.dst(e) as usize))
+                                .count() as u32;
+                            if *c == 0 {
+                                vacuous.push(q);
+                            }
+                        }
+                    }
+                    (targets, vacuous)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    for (targets, vacuous) in parts {
+        for q in targets {
             set.insert(q as usize);
             if let Some(l) = layer.as_deref_mut() {
                 l[q as usize] = 0;
             }
             ws.frontier.push(q);
-        } else if game.owner(q) != player {
-            let c = g
-                .edges(q)
-                .filter(|&e| domain.contains(g.dst(e) as usize))
-                .count() as u32;
-            ws.count[q as usize] = c;
-            if c == 0 {
-                ws.vacuous.push(q);
-            }
         }
+        ws.vacuous.extend(vacuous);
     }
     let mut round = 0u32;
     let mut num_layers = if ws.frontier.is_empty() { 0 } else { 1 };
@@ -79,6 +120,7 @@ pub fn attract(
         ws.next.clear();
         if round == 0 {
             for &q in &ws.vacuous {
+                ws.count[q as usize] = DONE;
                 set.insert(q as usize);
                 if let Some(l) = layer.as_deref_mut() {
                     l[q as usize] = 1;
@@ -89,16 +131,17 @@ pub fn attract(
         for &q in &ws.frontier {
             for &p in game.rev.preds(q) {
                 let pu = p as usize;
-                if set.contains(pu) || !domain.contains(pu) {
-                    continue;
-                }
-                let joins = if game.owner(p) == player {
-                    true
-                } else {
-                    ws.count[pu] -= 1;
-                    ws.count[pu] == 0
+                // One read per predecessor: the state's status and counter share a word.
+                let joins = match ws.count[pu] {
+                    OUT | DONE => false,
+                    PLAYER => true,
+                    c => {
+                        ws.count[pu] = c - 1;
+                        c == 1
+                    }
                 };
                 if joins {
+                    ws.count[pu] = DONE;
                     set.insert(pu);
                     if let Some(l) = layer.as_deref_mut() {
                         l[pu] = round + 1;

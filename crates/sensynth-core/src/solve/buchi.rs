@@ -61,6 +61,8 @@ pub fn solve_buchi(game: &Game) -> Solution {
     let mut ws = Workspace::default();
     let mut y = StateSet::new(n);
     let mut a = StateSet::new(n);
+    let mut rank = Vec::new();
+    let mut num_layers;
     loop {
         iterations += 1;
         let mut t = StateSet::new(n);
@@ -76,9 +78,19 @@ pub fn solve_buchi(game: &Game) -> Solution {
                 t.insert(q as usize);
             }
         }
-        attract(game, Player::System, &t, &z, &mut ws, &mut y, None);
+        num_layers = attract(
+            game,
+            Player::System,
+            &t,
+            &z,
+            &mut ws,
+            &mut y,
+            Some(&mut rank),
+        );
         let yc = y.count();
         if yc == zc {
+            // At the fixed point T = F ∩ Z (an accepting state of Y not in T would have been
+            // attracted, so it has a successor in Z): this attractor is the rank attractor.
             break;
         }
         let mut d = z.clone();
@@ -91,23 +103,6 @@ pub fn solve_buchi(game: &Game) -> Solution {
         }
         zc = z.count();
     }
-    let mut w0 = StateSet::new(n);
-    for q in game.accepting.iter() {
-        if z.contains(q as usize) {
-            w0.insert(q as usize);
-        }
-    }
-    let mut rank = Vec::new();
-    let num_layers = attract(
-        game,
-        Player::System,
-        &w0,
-        &z,
-        &mut ws,
-        &mut y,
-        Some(&mut rank),
-    );
-    debug_assert_eq!(y.count(), z.count());
     drop(ws);
     let mut strategy = vec![NO_ACTION; n];
     let mut allowed = StateSet::new(g.num_edges());
