@@ -38,9 +38,14 @@ SPOT_MAX_EDGES = 6_000_000  # Spot's arena is built edge by edge from Python
 CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     "wumpus7": ("wumpus", {"size": 7, "region": "ring"}, True),
     "wumpus7-full": ("wumpus", {"size": 7, "region": "full"}, True),
+    "wumpus7-2w": ("wumpus", {"size": 7, "region": "ring", "wumpuses": 2}, True),
+    "wumpus7-3w": ("wumpus", {"size": 7, "region": "ring", "wumpuses": 3}, True),
     "wumpus16": ("wumpus", {"size": 16, "region": "square"}, True),
     "wumpus16-full": ("wumpus", {"size": 16, "region": "full"}, False),
+    "wumpus16-2w": ("wumpus", {"size": 16, "region": "ring", "wumpuses": 2}, False),
+    "wumpus16-3w": ("wumpus", {"size": 16, "region": "ring", "wumpuses": 3}, False),
     "wumpus32": ("wumpus", {"size": 32, "region": "square"}, False),
+    "wumpus32-full": ("wumpus", {"size": 32, "region": "full"}, False),
     "wumpus64": ("wumpus", {"size": 64, "region": "square"}, False),
     "random1e4": ("random", {"n": 10_000}, True),
     "random1e5": ("random", {"n": 100_000}, True),
@@ -52,8 +57,15 @@ CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
         {"size": 7, "region": "ring", "steps": 1000, "env": "adversarial"},
         True,
     ),
+    "planner7-3w": ("planner", {"size": 7, "region": "ring", "wumpuses": 3, "steps": 1000}, False),
     "planner16": ("planner", {"size": 16, "region": "ring", "steps": 1000}, False),
+    "planner16-3w": (
+        "planner",
+        {"size": 16, "region": "ring", "wumpuses": 3, "steps": 1000},
+        False,
+    ),
     "planner32": ("planner", {"size": 32, "region": "ring", "steps": 1000}, False),
+    "planner64": ("planner", {"size": 64, "region": "ring", "steps": 1000}, False),
 }
 
 
@@ -177,11 +189,16 @@ def run_case(name: str, repeat: int) -> dict[str, Any]:
             lambda: random_game(params["n"]), 1 if params["n"] >= 10**7 else repeat
         )
     else:
-        sc = Scenario.default(params["size"], region=params["region"])
+
+        def make():
+            return Scenario.default(
+                params["size"], region=params["region"], wumpuses=params.get("wumpuses", 1)
+            )
+
+        sc = make()
 
         def build():
-            sc2 = Scenario.default(params["size"], region=params["region"])
-            return sc2.game()
+            return make().game()
 
         build_s, game = median_time(build, 1 if params["size"] >= 64 else repeat)
     solve_s, sol = median_time(lambda: ss.solve(game), 1 if game.num_states > 5 * 10**6 else repeat)
@@ -351,13 +368,59 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
                         ]
                     )
                 )
-    lines += [
-        "",
-        "Targets (issues 2, 3, 6): 7×7 Wumpus built and solved < 50 ms; 10⁶-state random "
-        "game solved < 2 s (< 0.5 s stretch); 10⁷ < 8 s; 32×32 built and solved < 1 s; "
-        "64×64 < 10 s within 8 GiB; mean decision on 7×7 < 20 µs.",
-        "",
+    lines += ["", "## Targets", "", row(["target", "measured", "met"]), row(["---"] * 3)]
+    by = {r["case"]: r for r in rows}
+    targets = [
+        (
+            "7×7 Wumpus built and solved < 50 ms",
+            "wumpus7",
+            lambda r: r["build_s"] + r["solve_s"],
+            0.05,
+            "s",
+        ),
+        ("10⁶-state random game solved < 0.5 s", "random1e6", lambda r: r["solve_s"], 0.5, "s"),
+        ("10⁷-state random game solved < 8 s", "random1e7", lambda r: r["solve_s"], 8.0, "s"),
+        (
+            "32×32 Wumpus built and solved < 1 s",
+            "wumpus32",
+            lambda r: r["build_s"] + r["solve_s"],
+            1.0,
+            "s",
+        ),
+        (
+            "64×64 Wumpus built and solved < 10 s",
+            "wumpus64",
+            lambda r: r["build_s"] + r["solve_s"],
+            10.0,
+            "s",
+        ),
+        (
+            "64×64 Wumpus peak memory < 8 GiB",
+            "wumpus64",
+            lambda r: r["peak_rss_mb"] / 1024,
+            8.0,
+            "GiB",
+        ),
+        (
+            "7×7 mean decision < 20 µs (paper mode)",
+            "planner7",
+            lambda r: r["paper"]["mean_decision_us"],
+            20.0,
+            "µs",
+        ),
+        (
+            "32×32 1000 steps < 10 s (paper mode)",
+            "planner32",
+            lambda r: r["paper"]["run_s"],
+            10.0,
+            "s",
+        ),
     ]
+    for desc, case, value, limit, unit in targets:
+        if case in by:
+            v = value(by[case])
+            lines.append(row([desc, f"{v:.4g} {unit}", "yes" if v < limit else "**no**"]))
+    lines.append("")
     if any(r["kind"] != "planner" for r in rows):
         lines += ["![scaling](img/scaling.png)", ""]
     return "\n".join(lines)

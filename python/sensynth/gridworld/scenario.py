@@ -188,40 +188,57 @@ class Scenario:
         )
 
     @classmethod
-    def default(cls, size: int = 7, *, region: str = "ring") -> Scenario:
+    def default(cls, size: int = 7, *, region: str = "ring", wumpuses: int = 1) -> Scenario:
         """The default scenario (the paper's 7×7 reconstruction), scaled to ``size``.
 
         For ``size`` N the Wumpus roams the square from ``a`` to ``N-1-a`` with
         ``a = max(1, N // 4)``: its border (``region="ring"``, the default layout), the whole
         square (``"square"``, about N/2 × N/2) or every cell but the goals (``"full"``). r2 is
-        the middle of the square, r1 and r3 the north-west and south-east corners.
+        the middle of the square, r1 and r3 the north-west and south-east corners. With
+        ``wumpuses`` k > 1 the region is cut into k contiguous parts (arcs of the ring, bands
+        of rows otherwise), one per Wumpus.
         """
         text = resources.files("sensynth.gridworld").joinpath("scenarios/wumpus7.toml").read_text()
         sc = cls.from_dict(tomllib.loads(text), source="wumpus7.toml")
         if region not in ("ring", "square", "full"):
             raise ModelError(f"default scenario: unknown region {region!r} (ring, square, full)")
-        if size == 7 and region == "ring":
+        if wumpuses < 1:
+            raise ModelError(f"default scenario: {wumpuses} Wumpuses (at least 1)")
+        if size == 7 and region == "ring" and wumpuses == 1:
             return sc
         if size < 5:
             raise ModelError(f"default scenario: size {size} is too small (at least 5)")
         a = max(1, size // 4)
         b = size - 1 - a
         m = size // 2
-        ring = tuple(
-            (x, y)
-            for x in range(a, b + 1)
-            for y in range(a, b + 1)
-            if region != "ring" or x in (a, b) or y in (a, b)
-        )
         regions = {
             "r1": ((0, size - 1), (1, size - 1)),
             "r2": ((m, m), (m, m + 1)) if m + 1 < b else ((m, m),),
             "r3": ((size - 1, 0), (size - 2, 0)),
         }
-        world = replace(
-            sc.world, width=size, height=size, regions=regions, wumpuses=(Wumpus(ring),)
+        cells: list[Cell]
+        if region == "ring":
+            # Perimeter order, so that consecutive cells are neighbours.
+            cells = (
+                [(x, a) for x in range(a, b + 1)]
+                + [(b, y) for y in range(a + 1, b + 1)]
+                + [(x, b) for x in range(b - 1, a - 1, -1)]
+                + [(a, y) for y in range(b - 1, a, -1)]
+            )
+        elif region == "square":
+            cells = [(x, y) for y in range(a, b + 1) for x in range(a, b + 1)]
+        else:
+            goals = {c for cs in regions.values() for c in cs}
+            cells = [(x, y) for y in range(size) for x in range(size) if (x, y) not in goals]
+        if wumpuses > len(cells):
+            raise ModelError(f"default scenario: {wumpuses} Wumpuses for {len(cells)} cells")
+        cut = [len(cells) * i // wumpuses for i in range(wumpuses + 1)]
+        parts = tuple(Wumpus(tuple(cells[cut[i] : cut[i + 1]])) for i in range(wumpuses))
+        world = replace(sc.world, width=size, height=size, regions=regions, wumpuses=parts)
+        suffix = ("" if region == "ring" else f"-{region}") + (
+            f"-{wumpuses}w" if wumpuses > 1 else ""
         )
-        return replace(sc, name=f"wumpus{size}", world=world, source=None)
+        return replace(sc, name=f"wumpus{size}{suffix}", world=world, source=None)
 
     def with_options(self, **kw: Any) -> Scenario:
         """A copy with some run options changed (None values are ignored)."""
