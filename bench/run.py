@@ -124,8 +124,8 @@ def reachable(game, roots) -> np.ndarray:
 def spot_peer(game, sol) -> dict[str, Any]:
     if game.num_edges > SPOT_MAX_EDGES:
         return {"spot_note": f"skipped: {game.num_edges} edges > cap {SPOT_MAX_EDGES}"}
-    import buddy
-    import spot  # first: it makes its companion module buddy importable
+    import spot
+    from spot import buddy
 
     src, _, dst = game.edges()
     t0 = time.perf_counter()
