@@ -123,9 +123,10 @@ def main() -> int:
         "avoiding the Wumpus (`GF(r1 & F(r2 & F r3)) & G !crash`). The Wumpus roams the 16-cell "
         "ring around the centre room (the border of the square (1,1)–(5,5)), moving N/S/E/W every "
         "turn, and may start anywhere on it. Every path into r2 crosses the ring, and without "
-        "sensing the robot never learns where on the ring the Wumpus is (the ring is bipartite and "
-        "the belief stays the whole colour class), so any crossing risks a crash; with complete "
-        "information the robot waits for the Wumpus to be two cells away and crosses.",
+        "sensing the belief never shrinks (from any cell set covering the ring, the Wumpus's "
+        "forced moves cover it again; the robot's observation is its own cell), so any crossing "
+        "risks a crash; with complete information the robot can time its crossing (the table "
+        "below: the initial belief is winning).",
         "",
         f"The product has {fig['states']:,} states and {fig['edges']:,} edges; the initial belief "
         f"({len(game.initial)} states, one per Wumpus start) lies in Win₁ "
