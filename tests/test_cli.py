@@ -148,8 +148,8 @@ def test_verify_cli_json(capsys):
     assert doc["dead_end_free"] and doc["almost_sure"] and doc["complete"]
 
 
-def test_verify_cli_counterexample_on_a_game_file(capsys, tmp_path):
-    # Two look-alike states, no sensor: a dead end at the start.
+def lookalike_file(tmp_path, sensors=()):
+    """Two look-alike system states; only 'a' is safe at the first, only 'b' at the second."""
     g = {
         "format": "sensynth-game",
         "version": 1,
@@ -169,9 +169,16 @@ def test_verify_cli_counterexample_on_a_game_file(capsys, tmp_path):
             [2, "x", 2],
             [3, "x", 3],
         ],
+        "sensors": list(sensors),
     }
     p = tmp_path / "g.json"
     p.write_text(json.dumps(g))
+    return p
+
+
+def test_verify_cli_counterexample_on_a_game_file(capsys, tmp_path):
+    # No sensor: a dead end at the start.
+    p = lookalike_file(tmp_path)
     code, out, _ = run(capsys, "verify", str(p), "--json")
     doc = json.loads(out)
     assert code == 0 and doc["dead_end_free"] is False and doc["counterexample"] is not None
@@ -180,33 +187,12 @@ def test_verify_cli_counterexample_on_a_game_file(capsys, tmp_path):
 
 
 def test_sensors_cli_json(capsys, tmp_path):
-    g = {
-        "format": "sensynth-game",
-        "version": 1,
-        "kind": "game",
-        "states": [
-            {"owner": 1, "obs": 0},
-            {"owner": 1, "obs": 0},
-            {"owner": 2, "obs": 1, "accepting": True},
-            {"owner": 2, "obs": 2},
-        ],
-        "initial": [0, 1],
-        "transitions": [
-            [0, "a", 2],
-            [0, "b", 3],
-            [1, "a", 3],
-            [1, "b", 2],
-            [2, "x", 2],
-            [3, "x", 3],
-        ],
-        "sensors": [
-            {"name": "useless", "true": []},
-            {"name": "which", "true": [0]},
-            {"name": "which2", "true": [1]},
-        ],
-    }
-    p = tmp_path / "g.json"
-    p.write_text(json.dumps(g))
+    sensors = [
+        {"name": "useless", "true": []},
+        {"name": "which", "true": [0]},
+        {"name": "which2", "true": [1]},
+    ]
+    p = lookalike_file(tmp_path, sensors)
     code, out, _ = run(capsys, "sensors", str(p), "--json", "--steps", "50", "--seeds", "2")
     doc = json.loads(out)
     assert code == 0 and doc["full_set_ok"] and doc["num_chosen"] == 1

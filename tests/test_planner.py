@@ -286,3 +286,19 @@ def test_simulation_is_reproducible_and_matches_planner_contract():
     s = a.summary()
     assert s["sensing_actions"] == 2 and s["physical_actions"] == 1
     assert all(used <= rep for rep, used in a.sensing_phases)
+
+
+def test_bad_beliefs_are_errors_not_panics():
+    game = guessing_game(2, [[0]])
+    p = ss.Planner(game)
+    for call in (p.progress_support, p.sensing_depth):
+        with pytest.raises(ss.InvalidArgumentError, match="at least one state"):
+            call([])
+        with pytest.raises(ss.ModelError, match="state 99 does not exist"):
+            call([99])
+    with pytest.raises(ss.InvalidArgumentError, match="at least one state"):
+        p.core.set_belief(np.array([], dtype=np.uint32))
+    p.reset(0)
+    p.sensed("s0", True)  # the belief is now {q0}, where s0 holds
+    with pytest.raises(ss.InvalidArgumentError, match="cannot answer"):
+        p.sensed("s0", False)

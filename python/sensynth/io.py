@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -140,6 +142,21 @@ def _parse_common(p: str, doc: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+@contextmanager
+def _in_file(path: str) -> Iterator[None]:
+    """Prefix the message of a library error raised inside with the file name."""
+    try:
+        yield
+    except SensynthError as e:
+        raise type(e)(f"{path}: {e}") from None
+
+
+def _model_args(c: dict[str, Any]) -> dict[str, Any]:
+    """The keyword arguments shared by ``Arena.from_arrays`` and ``Game.explicit``."""
+    keys = ("owner", "src", "action", "dst", "sys_actions", "env_actions", "initial", "obs")
+    return {**{k: c[k] for k in keys}, "sensors": c["sensors"], "state_names": c["names"]}
+
+
 def load_arena(path: str | Path) -> tuple[Arena, str | Any]:
     """Read a ``kind: "arena"`` file: the arena and its spec (LTL string or Automaton)."""
     p, doc = _read(path)
@@ -169,23 +186,8 @@ def load_arena(path: str | Path) -> tuple[Arena, str | Any]:
         spec = from_hoa(str(doc["hoa"]))
     else:
         raise _fail(p, "spec", "an arena file needs 'spec' (LTL) or 'hoa'")
-    try:
-        arena = Arena.from_arrays(
-            owner=c["owner"],
-            src=c["src"],
-            action=c["action"],
-            dst=c["dst"],
-            sys_actions=c["sys_actions"],
-            env_actions=c["env_actions"],
-            initial=c["initial"],
-            props=props,
-            labels=lab,
-            obs=c["obs"],
-            sensors=c["sensors"],
-            state_names=c["names"],
-        )
-    except SensynthError as e:
-        raise type(e)(f"{p}: {e}") from None
+    with _in_file(p):
+        arena = Arena.from_arrays(**_model_args(c), props=props, labels=lab)
     return arena, spec
 
 
@@ -200,10 +202,8 @@ def load(path: str | Path, *, max_states: int | None = None, max_memory: int | N
     p, doc = _read(path)
     if doc["kind"] == "arena":
         arena, spec = load_arena(path)
-        try:
+        with _in_file(p):
             return product(arena, spec, max_states=max_states, max_memory=max_memory)
-        except SensynthError as e:
-            raise type(e)(f"{p}: {e}") from None
     c = _parse_common(p, doc)
     acc = []
     for i, s in enumerate(c["states"]):
@@ -211,22 +211,8 @@ def load(path: str | Path, *, max_states: int | None = None, max_memory: int | N
         if not isinstance(a, bool):
             raise _fail(p, f"states[{i}].accepting", f"expected true or false, got {a!r}")
         acc.append(a)
-    try:
-        return Game.explicit(
-            owner=c["owner"],
-            accepting=np.array(acc, dtype=bool),
-            src=c["src"],
-            action=c["action"],
-            dst=c["dst"],
-            sys_actions=c["sys_actions"],
-            env_actions=c["env_actions"],
-            initial=c["initial"],
-            obs=c["obs"],
-            sensors=c["sensors"],
-            state_names=c["names"],
-        )
-    except SensynthError as e:
-        raise type(e)(f"{p}: {e}") from None
+    with _in_file(p):
+        return Game.explicit(**_model_args(c), accepting=np.array(acc, dtype=bool))
 
 
 def game_to_dict(game: Game) -> dict[str, Any]:

@@ -221,7 +221,11 @@ pub fn verify(
                             ));
                             None
                         }
-                        SensingAnswer::Reach => unreachable!("f_P is undefined"),
+                        SensingAnswer::Reach => {
+                            return Err(crate::error::Error::invalid(
+                                "verify(): an empty belief was met",
+                            ));
+                        }
                         SensingAnswer::Unsolvable | SensingAnswer::OverBudget { .. } => {
                             g.dead_end[c as usize] = true;
                             Some(tables.allowed_actions(b.states()))

@@ -180,7 +180,10 @@ impl Planner {
         }
         let reason = match self.sensing.query(&self.game, &self.tables, b.states()) {
             SensingAnswer::Sense { sensor, depth } => return Ok(Decision::Sense { sensor, depth }),
-            SensingAnswer::Reach => unreachable!("f_P is undefined, so B is not in Reach"),
+            // Only an empty belief is in Reach with f_P undefined; beliefs are never empty.
+            SensingAnswer::Reach => {
+                return Err(Error::invalid("decide(): the belief is empty"));
+            }
             SensingAnswer::Unsolvable => DeadEndReason::NoSensingStrategy,
             SensingAnswer::OverBudget { .. } => DeadEndReason::SensingBudget,
         };

@@ -535,6 +535,9 @@ impl SensingStrategy {
             Some(Entry::Unsolvable) => return SensingAnswer::Unsolvable,
             _ => {}
         }
+        if belief.is_empty() {
+            return SensingAnswer::Unsolvable;
+        }
         if tables.is_defined(belief, self.mode) {
             return SensingAnswer::Reach;
         }

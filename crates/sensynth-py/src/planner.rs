@@ -31,6 +31,9 @@ fn reason_name(r: DeadEndReason) -> &'static str {
 }
 
 fn belief_of(game: &sensynth_core::game::Game, states: &[u32]) -> PyResult<Belief> {
+    if states.is_empty() {
+        return Err(Error::invalid("a belief must hold at least one state")).py();
+    }
     if let Some(&q) = states.iter().find(|&&q| q as usize >= game.num_states()) {
         return Err(Error::UnknownState {
             context: "belief".into(),

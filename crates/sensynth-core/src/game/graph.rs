@@ -2,6 +2,23 @@
 
 use crate::error::{Error, Result};
 
+/// The three parallel edge arrays must have one length.
+pub(crate) fn check_edge_arrays(src: &[u32], action: &[u32], dst: &[u32]) -> Result<()> {
+    if action.len() != src.len() || dst.len() != src.len() {
+        let got = if action.len() != src.len() {
+            action.len()
+        } else {
+            dst.len()
+        };
+        return Err(Error::LengthMismatch {
+            what: "transition arrays (src, action, dst)".into(),
+            expected: src.len(),
+            got,
+        });
+    }
+    Ok(())
+}
+
 /// Forward edges in CSR form: the edges of state `q` are `offsets[q]..offsets[q+1]`, sorted by
 /// action id, with at most one edge per (state, action).
 #[derive(Clone, Debug, Default)]
@@ -28,17 +45,7 @@ impl Csr {
         dst: &[u32],
         action_name: impl Fn(u32, u32) -> String,
     ) -> Result<Csr> {
-        if action.len() != src.len() || dst.len() != src.len() {
-            return Err(Error::LengthMismatch {
-                what: "transition arrays (src, action, dst)".into(),
-                expected: src.len(),
-                got: if action.len() != src.len() {
-                    action.len()
-                } else {
-                    dst.len()
-                },
-            });
-        }
+        check_edge_arrays(src, action, dst)?;
         if src.len() >= u32::MAX as usize {
             return Err(Error::BudgetExceeded {
                 what: "number of edges".into(),

@@ -117,17 +117,7 @@ impl TurnGraph {
                 got: obs.len(),
             });
         }
-        if action.len() != src.len() || dst.len() != src.len() {
-            return Err(Error::LengthMismatch {
-                what: "transition arrays (src, action, dst)".into(),
-                expected: src.len(),
-                got: if action.len() != src.len() {
-                    action.len()
-                } else {
-                    dst.len()
-                },
-            });
-        }
+        graph::check_edge_arrays(src, action, dst)?;
         for (i, ((&s, &a), &d)) in src.iter().zip(action).zip(dst).enumerate() {
             if s as usize >= n {
                 return Err(Error::UnknownState {
