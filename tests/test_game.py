@@ -135,3 +135,12 @@ def test_memory_budget_is_a_clear_error():
     with pytest.raises(ss.BudgetError, match="memory of the product game"):
         ss.product(small_arena(), "GF a", max_memory=10)
     assert ss.product(small_arena(), "GF a", max_memory=10**6).num_states > 0
+
+
+def test_predicates_are_lifted_to_the_product():
+    arena = small_arena(predicates={"home": [0]})
+    game = ss.product(arena, "GF a")
+    assert game.predicate("home").tolist() == (game.arena_state == 0).tolist()
+    assert game.predicate("b").tolist() == (game.arena_state == 2).tolist()
+    with pytest.raises(ss.InvalidArgumentError, match="unknown predicate 'zz'.*known: a, b, home"):
+        game.predicate("zz")

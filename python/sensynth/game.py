@@ -685,6 +685,20 @@ class Game:
             return f"({self.arena.state_name(int(self.arena_state[q]))}, {int(self.dba_state[q])})"
         return str(q)
 
+    def predicate(self, name: str) -> np.ndarray:
+        """A proposition or named predicate of the arena, lifted to the game states."""
+        if self.arena is None:
+            raise InvalidArgumentError("predicate(): an explicit game has no arena predicates")
+        a = self.arena
+        if name in a.predicates:
+            mask = a.predicates[name]
+        elif name in a.props:
+            mask = a.labels[:, a.props.index(name)]
+        else:
+            known = ", ".join([*a.props, *a.predicates])
+            raise InvalidArgumentError(f"predicate(): unknown predicate {name!r} (known: {known})")
+        return mask[self.arena_state]
+
     def sensor_truth(self, name: str) -> np.ndarray:
         """Truth mask of a sensor over the game states."""
         return np.asarray(self.core.sensor_truth(self._sensor_index(name)))

@@ -155,7 +155,11 @@ class Planner:
             return self._sensors[s], int(d)
         if kind == "unsolvable":
             return None, None
-        raise BudgetError(f"no sensing strategy within budget ({d} nodes visited)")
+        states = np.asarray(belief).tolist()
+        shown = ", ".join(map(str, states[:20])) + (", ..." if len(states) > 20 else "")
+        raise BudgetError(
+            f"no sensing strategy within budget ({d} nodes visited) at belief [{shown}]"
+        )
 
     @property
     def cache_size(self) -> int:

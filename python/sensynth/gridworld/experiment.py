@@ -59,7 +59,7 @@ class ExperimentResult:
 
     def crashes(self) -> int:
         """Steps after which the robot shares a cell with a Wumpus."""
-        arena = self.scenario.arena
+        arena = self.scenario.arena()
         crash = arena.labels[:, arena.props.index("crash")]
         return int(crash[self.game.arena_state[self.sim.state]].sum())
 

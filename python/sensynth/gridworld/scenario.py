@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass, replace
-from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -244,16 +243,19 @@ class Scenario:
         """A copy with some run options changed (None values are ignored)."""
         return replace(self, **{k: v for k, v in kw.items() if v is not None})
 
-    @cached_property
-    def arena(self) -> Arena:
-        """The arena (built once, within the default memory budget)."""
-        return self.world.arena()
+    def arena(self, *, max_memory: int | None = None) -> Arena:
+        """The arena, built once and kept (within the memory budget, in bytes)."""
+        cached = self.__dict__.get("_arena")
+        if cached is None:
+            cached = self.world.arena(max_memory=max_memory)
+            # The dataclass is frozen; the cache is not part of its value.
+            object.__setattr__(self, "_arena", cached)
+        return cached
 
     def game(self, *, max_states: int | None = None, max_memory: int | None = None) -> Game:
         """The product game with the task, within the state and memory budgets (bytes)."""
-        if max_memory is not None and "arena" not in self.__dict__:
-            self.__dict__["arena"] = self.world.arena(max_memory=max_memory)
-        return product(self.arena, self.task, max_states=max_states, max_memory=max_memory)
+        arena = self.arena(max_memory=max_memory)
+        return product(arena, self.task, max_states=max_states, max_memory=max_memory)
 
     def solve(self) -> tuple[Game, Solution]:
         """Build and solve the product game."""
