@@ -657,7 +657,12 @@ class Game:
 
     def states_of(self, arena_state: Hashable) -> np.ndarray:
         """All game states whose arena state is ``arena_state`` (an id or a state value)."""
-        s = self.arena.index_of(arena_state) if self.arena is not None else int(arena_state)  # type: ignore[arg-type]
+        if self.arena is not None:
+            s = self.arena.index_of(arena_state)
+        elif isinstance(arena_state, (int, np.integer)):
+            s = int(arena_state)
+        else:
+            raise InvalidArgumentError(f"states_of(): {arena_state!r} is not a state id")
         return np.flatnonzero(self.arena_state == s)
 
     def state_of(self, arena_state: Hashable, dba_state: int | None = None) -> int:

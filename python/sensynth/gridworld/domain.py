@@ -178,7 +178,7 @@ class Gridworld:
             raise ModelError(f"gridworld: robot cell {robot} is not free")
         w = 0
         for i, c in enumerate(wumpus):
-            local = self._wumpus_lookup[i].get(tuple(c))
+            local = self._wumpus_lookup[i].get((int(c[0]), int(c[1])))
             if local is None:
                 raise ModelError(f"gridworld: {tuple(c)} is not in Wumpus {i}'s region")
             w += local * int(self._radix[i])
@@ -317,13 +317,13 @@ class Gridworld:
             wr = self._cell_index[cc[:, i, 0], cc[:, i, 1]]  # free-cell index of Wumpus i
             crash_rw[wr, np.arange(K)] = True
         labels[:, :, :, -1] = crash_rw[None, :, :]
-        obs = np.empty((2 * R, K), dtype=u32)
-        obs[:] = np.arange(2 * R, dtype=u32)[:, None]
-        r_of = np.empty((2, R, K), dtype=u32)
-        r_of[:] = np.arange(R, dtype=u32)[None, :, None]
-        w_of = np.empty((2 * R, K), dtype=u32)
-        w_of[:] = w_all[None, :]
-        obs, r_of, w_of = obs.reshape(-1), r_of.reshape(-1), w_of.reshape(-1)
+        # Observation (turn, robot cell), robot cell and configuration of every state.
+        obs = np.empty(n, dtype=u32)
+        obs.reshape(2 * R, K)[:] = np.arange(2 * R, dtype=u32)[:, None]
+        r_of = np.empty(n, dtype=u32)
+        r_of.reshape(2, R, K)[:] = np.arange(R, dtype=u32)[None, :, None]
+        w_of = np.empty(n, dtype=u32)
+        w_of.reshape(2 * R, K)[:] = w_all[None, :]
         return Arena.from_arrays(
             owner=owner,
             src=src,

@@ -87,9 +87,9 @@ def write_gif(result: ExperimentResult, path: str | Path, *, steps: int = 100, f
         for i in range(n):
             draw_frame(ax, result, i)
             fig.canvas.draw()
-            rgba = np.asarray(fig.canvas.buffer_rgba())
+            rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
             frames.append(
-                Image.fromarray(rgba[..., :3].copy()).convert("P", palette=Image.ADAPTIVE)
+                Image.fromarray(rgba[..., :3].copy()).convert("P", palette=Image.Palette.ADAPTIVE)
             )
     finally:
         plt.close(fig)

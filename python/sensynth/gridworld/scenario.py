@@ -210,7 +210,7 @@ class Scenario:
         a = max(1, size // 4)
         b = size - 1 - a
         m = size // 2
-        regions = {
+        regions: dict[str, tuple[Cell, ...]] = {
             "r1": ((0, size - 1), (1, size - 1)),
             "r2": ((m, m), (m, m + 1)) if m + 1 < b else ((m, m),),
             "r3": ((size - 1, 0), (size - 2, 0)),
