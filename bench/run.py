@@ -177,6 +177,41 @@ def reference_peer(game, sol) -> dict[str, Any]:
     return {"ref_solve_s": ref_s, "ref_agrees": win == set(np.flatnonzero(sol.win).tolist())}
 
 
+def python_loop_us(game, sol, steps: int = 3000) -> float:
+    """Mean time of one planner call (decide, sensed, acted, env_moved) driven from Python,
+    the world simulated in Python too, after a first pass fills the sensing cache."""
+    import sensynth as ss
+
+    rng = np.random.default_rng(0)
+    truth = {n: game.sensor_truth(n) for n in game.sensor_names}
+    obs = game.obs
+    planner = ss.Planner(game, sol, seed=0)
+    total_calls, total_s = 0, 0.0
+    for rep in range(2):
+        q = int(game.initial[0])
+        planner.reset(state=q)
+        calls = 0
+        t = time.perf_counter()
+        for _ in range(steps):
+            if game.owner[q] == 1:
+                d = planner.decide()
+                calls += 1
+                if isinstance(d, ss.Sense):
+                    planner.sensed(d.sensor, bool(truth[d.sensor][q]))
+                    calls += 1
+                    continue
+                q = game.successor(q, d.action)
+                planner.acted(d.action, int(obs[q]))
+            else:
+                acts = game.action_names(q)
+                q = game.successor(q, acts[rng.integers(len(acts))])
+                planner.env_moved(int(obs[q]))
+            calls += 1
+        if rep == 1:
+            total_calls, total_s = calls, time.perf_counter() - t
+    return 1e6 * total_s / total_calls
+
+
 def run_case(name: str, repeat: int) -> dict[str, Any]:
     import sensynth as ss
     from sensynth.gridworld import Scenario
@@ -213,6 +248,7 @@ def run_case(name: str, repeat: int) -> dict[str, Any]:
     )
     if kind == "planner":
         sc = sc.with_options(steps=params["steps"], env=params.get("env", "uniform"))
+        out["python_call_us"] = python_loop_us(game, sol)
         for mode in ("paper", "rank", "greedy"):
             r = ss.simulate(
                 game, sol, steps=sc.steps, seed=0, mode=mode, env=environment_for(sc, game)
@@ -365,6 +401,7 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
                             str(m["f_visits"]),
                             str(m["max_belief"]),
                             str(m["dead_ends"]),
+                            fmt(r["python_call_us"]) if mode == "paper" else "",
                         ]
                     )
                 )
