@@ -446,6 +446,13 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
             "µs",
         ),
         (
+            "7×7 planner call from Python < 10 µs (a few µs)",
+            "planner7",
+            lambda r: r["python_call_us"],
+            10.0,
+            "µs",
+        ),
+        (
             "32×32 1000 steps < 10 s (paper mode)",
             "planner32",
             lambda r: r["paper"]["run_s"],
