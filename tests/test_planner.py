@@ -302,3 +302,13 @@ def test_bad_beliefs_are_errors_not_panics():
     p.sensed("s0", True)  # the belief is now {q0}, where s0 holds
     with pytest.raises(ss.InvalidArgumentError, match="cannot answer"):
         p.sensed("s0", False)
+
+
+def test_reused_planner_reports_only_this_runs_dead_ends():
+    game = guessing_game(3, [[0, 1]])  # states 0 and 1 are never told apart
+    sol = ss.solve(game)
+    p = ss.Planner(game, sol, seed=1)
+    first = ss.simulate(game, sol, steps=5, seed=0, planner=p, initial_state=0)
+    second = ss.simulate(game, sol, steps=5, seed=0, planner=p, initial_state=0)
+    assert len(first.dead_ends) == len(second.dead_ends) >= 1
+    assert len(p.dead_ends) == len(first.dead_ends) + len(second.dead_ends)

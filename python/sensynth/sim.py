@@ -155,6 +155,7 @@ def simulate(
     env_arg: Any = env
     if isinstance(env, np.ndarray):
         env_arg = np.ascontiguousarray(env, dtype=np.int64)
+    before = len(p.dead_ends)  # a reused planner keeps the dead ends of earlier runs
     raw = p.core.simulate(steps, seed, env_arg, initial_state, record_beliefs)
     return SimulationResult(
         game=game,
@@ -168,7 +169,7 @@ def simulate(
         fallback=np.asarray(raw["fallback"]),
         sensing_phases=[(int(a), int(b)) for a, b in raw["sensing_phases"]],
         initial_state=int(raw["initial_state"]),
-        dead_ends=p.dead_ends,
+        dead_ends=p.dead_ends[before:],
         stopped=raw["stopped"],
         belief_offsets=np.asarray(raw["belief_offsets"]) if record_beliefs else None,
         belief_states=np.asarray(raw["belief_states"]) if record_beliefs else None,
