@@ -139,8 +139,10 @@ def spot_peer(game, sol) -> dict[str, Any]:
     t = buddy.bddtrue
     for s, d in zip(src.tolist(), dst.tolist()):
         new_edge(s, d, t, [0] if acc[s] else [])
+    doomed = game.doomed
     for s in np.flatnonzero(deg == 0).tolist():
-        new_edge(s, sys_sink if game.owner[s] == 1 else env_sink, t, [0] if acc[s] else [])
+        lost = game.owner[s] == 1 or doomed[s]  # doomed states are lost whoever owns them
+        new_edge(s, sys_sink if lost else env_sink, t, [0] if acc[s] else [])
     new_edge(sys_sink, sys_sink, t, [])
     new_edge(env_sink, env_sink, t, [0])
     a.set_init_state(int(game.initial[0]))
@@ -162,19 +164,19 @@ def reference_peer(game, sol) -> dict[str, Any]:
     from reference import RefGame, buchi_win
 
     src, act, dst = game.edges()
-    succ: list[dict[str, int]] = [{} for _ in range(game.num_states)]
+    n = game.num_states
+    succ: list[dict[str, int]] = [{} for _ in range(n + 1)]
     for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist()):
         succ[s][str(a)] = d
-    rg = RefGame(
-        game.owner.tolist(),
-        succ,
-        set(np.flatnonzero(game.accepting).tolist()),
-        game.initial.tolist(),
-    )
+    # Doomed states move to one extra system dead end (a loss), as in the PGSolver export.
+    for q in np.flatnonzero(game.doomed).tolist():
+        succ[q]["lost"] = n
+    accepting = set(np.flatnonzero(game.accepting).tolist())
+    rg = RefGame(game.owner.tolist() + [1], succ, accepting, game.initial.tolist())
     t = time.perf_counter()
     win = buchi_win(rg)
     ref_s = time.perf_counter() - t
-    return {"ref_solve_s": ref_s, "ref_agrees": win == set(np.flatnonzero(sol.win).tolist())}
+    return {"ref_solve_s": ref_s, "ref_agrees": win - {n} == set(np.flatnonzero(sol.win).tolist())}
 
 
 def python_loop_us(game, sol, steps: int = 3000) -> float:

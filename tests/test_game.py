@@ -144,3 +144,42 @@ def test_predicates_are_lifted_to_the_product():
     assert game.predicate("b").tolist() == (game.arena_state == 2).tolist()
     with pytest.raises(ss.InvalidArgumentError, match="unknown predicate 'zz'.*known: a, b, home"):
         game.predicate("zz")
+
+
+def test_product_marks_rejecting_sinks_doomed_and_keeps_them_through_files(tmp_path):
+    game = ss.product(small_arena(), "GF a & G !b")
+    doomed = game.doomed
+    assert doomed.any()
+    # The states after a violation of G !b are doomed and unexpanded.
+    assert all(game.arena_state[q] == 2 for q in np.flatnonzero(doomed))
+    assert all(len(game.action_names(int(q))) == 0 for q in np.flatnonzero(doomed))
+    sol = ss.solve(game)
+    assert not sol.win[doomed].any() and sol.verify() is None
+    path = tmp_path / "g.json"
+    ss.save(game, path)
+    again = ss.load(path)
+    assert np.array_equal(again.doomed, doomed)
+    assert np.array_equal(ss.solve(again).win, sol.win)
+
+
+def test_pgsolver_with_doomed_environment_states_agrees_with_spot():
+    import spot
+
+    # 0 (sys) -go-> 1 (env, doomed, no moves); 0 -ok-> 2 (env, accepting) -x-> 0.
+    game = ss.Game.explicit(
+        owner=[1, 2, 2],
+        accepting=[False, False, True],
+        src=[0, 0, 2],
+        action=["go", "ok", "x"],
+        dst=[1, 2, 0],
+        sys_actions=["go", "ok"],
+        env_actions=["x"],
+        initial=[0],
+        doomed=[1],
+    )
+    sol = ss.solve(game)
+    assert sol.win.tolist() == [True, False, True]
+    a = spot.automaton(game.to_pgsolver())
+    spot.solve_parity_game(a)
+    w = spot.get_state_winners(a)  # False: player Even (the system) wins
+    assert [not bool(w[q]) for q in range(3)] == sol.win.tolist()

@@ -1,8 +1,9 @@
 import numpy as np
 from hypothesis import given
+from hypothesis import strategies as st
 
 import sensynth as ss
-from reference import buchi_win, ranks, strategy_is_winning
+from reference import RefGame, buchi_win, ranks, strategy_is_winning
 from strategies import ref_games, to_game
 
 
@@ -85,3 +86,30 @@ def test_verifier_catches_a_wrong_solution():
     assert s1.win.tolist() == [True]
     assert ss.solve(g2).win.tolist() == [False]
     assert s1.core.verify(g2.core) is not None
+
+
+@given(ref_games(), st.data())
+def test_doomed_states_are_lost_whoever_owns_them(g, data):
+    doomed = sorted(data.draw(st.sets(st.integers(0, g.n - 1), max_size=3)))
+    # Doomed states are unexpanded: drop their moves, then compare with the reference game in
+    # which they move to one extra system dead end.
+    for q in doomed:
+        g.succ[q] = {}
+    game = to_game(g)
+    game = ss.Game.explicit(
+        owner=game.owner,
+        accepting=game.accepting,
+        src=game.edges()[0],
+        action=game.edges()[1],
+        dst=game.edges()[2],
+        sys_actions=game.sys_actions,
+        env_actions=game.env_actions,
+        initial=game.initial,
+        doomed=np.isin(np.arange(g.n), doomed),
+    )
+    ref = RefGame(g.owner + [1], [dict(s) for s in g.succ] + [{}], set(g.accepting), g.initial)
+    for q in doomed:
+        ref.succ[q] = {"a": g.n}
+    sol = ss.solve(game)
+    assert set(np.flatnonzero(sol.win).tolist()) == buchi_win(ref) - {g.n}
+    assert sol.verify() is None

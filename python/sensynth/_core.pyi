@@ -66,6 +66,7 @@ class Game:
         sensor_enabled: npt.NDArray[np.bool_] | None = None,
         truth_key: U32 | None = None,
         enable_key: U32 | None = None,
+        doomed: npt.NDArray[np.bool_] | None = None,
     ) -> Game: ...
     @staticmethod
     def product(
@@ -81,6 +82,8 @@ class Game:
     def obs(self) -> U32: ...
     @property
     def accepting(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def doomed(self) -> npt.NDArray[np.bool_]: ...
     @property
     def initial(self) -> U32: ...
     @property

@@ -533,8 +533,13 @@ class Game:
         obs: Any = None,
         sensors: Sequence[Sensor] | SensorBank | None = None,
         state_names: Sequence[str] | None = None,
+        doomed: Any = None,
     ) -> Game:
-        """An explicit Büchi game (no arena, no automaton): states carry ``accepting``."""
+        """An explicit Büchi game (no arena, no automaton): states carry ``accepting``.
+
+        ``doomed`` marks states lost for the system whoever owns them (as a product marks the
+        states whose automaton is in a rejecting sink).
+        """
         own = _as_owner(owner)
         n = len(own)
         acc = _mask(accepting, n, "accepting")
@@ -559,6 +564,7 @@ class Game:
             sys_a,
             env_a,
             **bank.core_args(),
+            doomed=None if doomed is None else _mask(doomed, n, "doomed"),
         )
         return cls(core, state_names=list(state_names) if state_names is not None else None)
 
@@ -586,6 +592,15 @@ class Game:
     def accepting(self) -> np.ndarray:
         """Accepting (F) mask."""
         return np.asarray(self.core.accepting)
+
+    @cached_property
+    def doomed(self) -> np.ndarray:
+        """States lost for the system whoever owns them.
+
+        A product marks those whose automaton state is a rejecting sink, and does not expand
+        them.
+        """
+        return np.asarray(self.core.doomed)
 
     @cached_property
     def initial(self) -> np.ndarray:

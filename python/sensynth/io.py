@@ -205,14 +205,19 @@ def load(path: str | Path, *, max_states: int | None = None, max_memory: int | N
         with _in_file(p):
             return product(arena, spec, max_states=max_states, max_memory=max_memory)
     c = _parse_common(p, doc)
-    acc = []
+    flags: dict[str, list[bool]] = {"accepting": [], "doomed": []}
     for i, s in enumerate(c["states"]):
-        a = s.get("accepting", False)
-        if not isinstance(a, bool):
-            raise _fail(p, f"states[{i}].accepting", f"expected true or false, got {a!r}")
-        acc.append(a)
+        for key, out in flags.items():
+            v = s.get(key, False)
+            if not isinstance(v, bool):
+                raise _fail(p, f"states[{i}].{key}", f"expected true or false, got {v!r}")
+            out.append(v)
     with _in_file(p):
-        return Game.explicit(**_model_args(c), accepting=np.array(acc, dtype=bool))
+        return Game.explicit(
+            **_model_args(c),
+            accepting=np.array(flags["accepting"], dtype=bool),
+            doomed=np.array(flags["doomed"], dtype=bool),
+        )
 
 
 def game_to_dict(game: Game) -> dict[str, Any]:
@@ -220,12 +225,14 @@ def game_to_dict(game: Game) -> dict[str, Any]:
     src, act, dst = game.edges()
     owner = game.owner
     sysn, envn = game.sys_actions, game.env_actions
-    states = [
+    states: list[dict[str, Any]] = [
         {"owner": int(o), "obs": int(ob), "accepting": bool(a), "name": game.state_name(q)}
         for q, (o, ob, a) in enumerate(
             zip(owner.tolist(), game.obs.tolist(), game.accepting.tolist())
         )
     ]
+    for q in np.flatnonzero(game.doomed).tolist():
+        states[q]["doomed"] = True
     trans = [
         [s, (sysn if owner[s] == Player.SYSTEM else envn)[a], d]
         for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist())

@@ -179,7 +179,9 @@ pub fn verify(
         match game.owner(q) {
             Player::Environment => {
                 let gg = &game.graph.graph;
-                if gg.degree(q) == 0 {
+                if game.is_doomed(q) {
+                    kind = Kind::Loss;
+                } else if gg.degree(q) == 0 {
                     kind = Kind::Win;
                 } else {
                     kind = Kind::Adversarial;

@@ -3,6 +3,9 @@
 //! States are pairs (s, h); q₀ = (s₀, δ(h₀, L(s₀))) for every initial s₀;
 //! T((s, h), σ) = (s', δ(h, L(s'))) when δ_M(s, σ) = s'; F = {(s, h) | h ∈ F_φ}. Owner and
 //! observation are those of s, so two states differing only in h are observation-equivalent.
+//! A pair whose automaton state is a rejecting sink is kept (it is reachable) but not expanded:
+//! no accepting state can follow, so it is marked doomed (lost for the system) and has no
+//! moves; this truncates, for example, everything after a violation of `G !crash`.
 //! Only the part reachable from the initial states is built; ids follow the
 //! (arena state, automaton state) order and each row keeps the arena's action order.
 //! Time O(|reachable edges| + |S|·|H|/64).
@@ -62,6 +65,7 @@ fn par_map<T: Send + Copy>(input: &[u32], fill: T, f: impl Fn(u32) -> T + Sync) 
 fn reachable_pairs(
     g: &TurnGraph,
     dba: &Dba,
+    sink: &[bool],
     letter: &[u32],
     words: usize,
     initial: &[u64],
@@ -90,6 +94,9 @@ fn reachable_pairs(
         let mut edges = 0u64;
         for &p in chunk {
             let (s, h) = ((p / nh) as u32, (p % nh) as u32);
+            if sink[h as usize] {
+                continue;
+            }
             for e in g.graph.edges(s) {
                 let s2 = g.graph.dst(e);
                 let p2 = s2 as u64 * nh + dba.step(h, letter[s2 as usize]) as u64;
@@ -151,6 +158,7 @@ pub fn product(
     max_bytes: Option<u64>,
 ) -> Result<Game> {
     let letter = letters(arena, dba)?;
+    let sink = dba.rejecting_sinks();
     let g = &arena.graph;
     let nh = dba.num_states();
     let limit = max_states
@@ -168,7 +176,7 @@ pub fn product(
         initial_pairs.push(s0 as u64 * nh as u64 + h as u64);
     }
     let (seen, count, num_edges) =
-        reachable_pairs(g, dba, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
+        reachable_pairs(g, dba, &sink, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
     if let Some(limit) = max_bytes {
         let need = estimated_bytes(count, num_edges);
         if need > limit {
@@ -208,9 +216,12 @@ pub fn product(
             let p = (w as u64) * 64 + bits.trailing_zeros() as u64;
             bits &= bits - 1;
             let s = (p / nh as u64) as u32;
+            let h = (p % nh as u64) as u32;
             arena_state.push(s);
-            dba_state.push((p % nh as u64) as u32);
-            off += g.graph.degree(s) as u32;
+            dba_state.push(h);
+            if !sink[h as usize] {
+                off += g.graph.degree(s) as u32;
+            }
             offsets.push(off);
         }
     }
@@ -237,12 +248,15 @@ pub fn product(
             let (dst_chunk, dr) = std::mem::take(&mut dst_rest).split_at_mut(len);
             act_rest = ar;
             dst_rest = dr;
-            let (arena_state, dba_state, letter, id_of) =
-                (&arena_state, &dba_state, &letter, &id_of);
+            let (arena_state, dba_state, letter, id_of, sink) =
+                (&arena_state, &dba_state, &letter, &id_of, &sink);
             scope.spawn(move || {
                 let mut k = 0;
                 for id in a..b {
                     let (s, h) = (arena_state[id], dba_state[id]);
+                    if sink[h as usize] {
+                        continue;
+                    }
                     for e in g.graph.edges(s) {
                         let s2 = g.graph.dst(e);
                         let h2 = dba.step(h, letter[s2 as usize]);
@@ -261,9 +275,13 @@ pub fn product(
     let owner = par_map(&arena_state, Player::System, |s| g.owner[s as usize]);
     let obs = par_map(&arena_state, 0, |s| g.obs[s as usize]);
     let mut accepting = StateSet::new(arena_state.len());
+    let mut doomed = StateSet::new(arena_state.len());
     for (q, &h) in dba_state.iter().enumerate() {
         if dba.is_accepting(h) {
             accepting.insert(q);
+        }
+        if sink[h as usize] {
+            doomed.insert(q);
         }
     }
     initial.sort_unstable();
@@ -289,5 +307,6 @@ pub fn product(
             num_dba_states: nh,
         }),
         sensors,
+        doomed,
     })
 }

@@ -214,6 +214,10 @@ pub fn simulate(
                 }
             }
             Player::Environment => {
+                if game.is_doomed(q) {
+                    t.stopped = Some(format!("the play is lost at state {q} (doomed: the automaton is in a rejecting sink)"));
+                    break;
+                }
                 let Some(a) = env.choose(game, q, &mut rng)? else {
                     t.stopped = Some(format!("the environment has no move at state {q}"));
                     break;

@@ -5,7 +5,7 @@
 //! that stays in Win₁; ranks are defined exactly on Win₁ with rank 0 exactly on F ∩ Win₁; WS
 //! strictly lowers the rank outside W₀ and every environment move does too; `allowed` is
 //! exactly the set of edges into Win₁; the complement of Win₁ is closed under system moves and
-//! every environment state there has a move staying outside. Together: WS is sure-winning from
+//! every environment state there has a move staying outside (or is doomed: lost by definition). Together: WS is sure-winning from
 //! Win₁ (no cycle under WS avoids F, and no play leaves Win₁).
 
 use crate::game::{Game, Player};
@@ -20,6 +20,9 @@ pub fn verify_solution(game: &Game, sol: &Solution) -> Result<(), String> {
         let r = sol.rank[qi];
         if win != (r != NO_RANK) {
             return Err(format!("state {q}: rank {r} but winning={win}"));
+        }
+        if win && game.is_doomed(q) {
+            return Err(format!("doomed state {q} is in Win1"));
         }
         if win && (r == 0) != game.accepting.contains(qi) {
             return Err(format!(
@@ -77,7 +80,7 @@ pub fn verify_solution(game: &Game, sol: &Solution) -> Result<(), String> {
                 }
             }
             (Player::Environment, false) => {
-                if !g.edges(q).any(|e| !sol.win.contains(g.dst(e) as usize)) {
+                if !game.is_doomed(q) && !g.edges(q).any(|e| !sol.win.contains(g.dst(e) as usize)) {
                     return Err(format!(
                         "environment state {q} outside Win1 cannot stay outside"
                     ));

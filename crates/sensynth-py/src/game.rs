@@ -267,7 +267,7 @@ pub struct Game {
 impl Game {
     /// An explicit game.
     #[staticmethod]
-    #[pyo3(signature = (owner, obs, accepting, initial, src, action, dst, sys_actions, env_actions, sensor_names, sensor_truth=None, sensor_enabled=None, truth_key=None, enable_key=None))]
+    #[pyo3(signature = (owner, obs, accepting, initial, src, action, dst, sys_actions, env_actions, sensor_names, sensor_truth=None, sensor_enabled=None, truth_key=None, enable_key=None, doomed=None))]
     #[allow(clippy::too_many_arguments)]
     fn explicit(
         owner: PyReadonlyArray1<'_, u8>,
@@ -284,6 +284,7 @@ impl Game {
         sensor_enabled: Option<PyReadonlyArray2<'_, bool>>,
         truth_key: Option<PyReadonlyArray1<'_, u32>>,
         enable_key: Option<PyReadonlyArray1<'_, u32>>,
+        doomed: Option<PyReadonlyArray1<'_, bool>>,
     ) -> PyResult<Self> {
         let tg = build_turn_graph(
             &owner,
@@ -313,7 +314,12 @@ impl Game {
             truth_key,
             enable_key,
         )?;
-        let g = sensynth_core::game::Game::new(tg, StateSet::from_bools(acc), sensors).py()?;
+        let mut g = sensynth_core::game::Game::new(tg, StateSet::from_bools(acc), sensors).py()?;
+        if let Some(d) = doomed {
+            g = g
+                .with_doomed(StateSet::from_bools(slice(&d, "doomed")?))
+                .py()?;
+        }
         Ok(Game { inner: Arc::new(g) })
     }
 
@@ -365,6 +371,12 @@ impl Game {
     #[getter]
     fn accepting<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
         PyArray1::from_vec(py, self.inner.accepting.to_bools())
+    }
+
+    /// Doomed flag per state (lost for the system, unexpanded).
+    #[getter]
+    fn doomed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_vec(py, self.inner.doomed.to_bools())
     }
 
     /// Initial states.

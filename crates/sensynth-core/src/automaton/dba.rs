@@ -84,6 +84,20 @@ impl Dba {
         self.accepting[h as usize]
     }
 
+    /// Rejecting sinks: non-accepting states that every letter leads back to. A run that
+    /// enters one is rejected, so the product does not expand beyond it.
+    pub fn rejecting_sinks(&self) -> Vec<bool> {
+        let k = self.aps.len();
+        (0..self.num_states())
+            .map(|h| {
+                !self.accepting[h]
+                    && self.delta[h << k..(h + 1) << k]
+                        .iter()
+                        .all(|&d| d as usize == h)
+            })
+            .collect()
+    }
+
     /// The full table, row-major by state.
     pub fn table(&self) -> &[u32] {
         &self.delta

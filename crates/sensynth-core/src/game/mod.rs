@@ -270,6 +270,10 @@ pub struct Game {
     pub origin: Option<Origin>,
     /// Sensing actions over the game's states.
     pub sensors: Sensors,
+    /// States known to be lost for the system and left unexpanded: in a product, those whose
+    /// automaton state is a rejecting sink (no accepting state can follow, e.g. after a
+    /// violation of `G !crash`). They have no moves and are losing whoever owns them.
+    pub doomed: StateSet,
 }
 
 impl Game {
@@ -291,7 +295,27 @@ impl Game {
             accepting,
             origin: None,
             sensors,
+            doomed: StateSet::new(n),
         })
+    }
+
+    /// The same game with the states of `doomed` declared lost for the system.
+    pub fn with_doomed(mut self, doomed: StateSet) -> Result<Game> {
+        if doomed.universe() != self.num_states() {
+            return Err(Error::LengthMismatch {
+                what: "doomed mask".into(),
+                expected: self.num_states(),
+                got: doomed.universe(),
+            });
+        }
+        self.doomed = doomed;
+        Ok(self)
+    }
+
+    /// Is `q` doomed (lost for the system, unexpanded)?
+    #[inline]
+    pub fn is_doomed(&self, q: u32) -> bool {
+        self.doomed.contains(q as usize)
     }
 
     /// Number of states.

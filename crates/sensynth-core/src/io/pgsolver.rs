@@ -5,7 +5,8 @@
 //! infinitely often is even, i.e. iff F is visited infinitely often. PGSolver needs every node
 //! to have a successor, so two sink nodes are appended: node n ("sys_dead_end", priority 1,
 //! self loop) receives the system's dead ends, node n+1 ("env_dead_end", priority 2, self
-//! loop) the environment's. The sinks are always present so that node numbers are stable.
+//! loop) the environment's, and doomed states go to `sys_dead_end` whoever owns them. The
+//! sinks are always present so that node numbers are stable.
 //! No `start` line is written (Spot's reader rejects it): the initial states are those of the
 //! game (`Game::graph.initial`).
 
@@ -33,7 +34,12 @@ pub fn write_pgsolver<W: Write>(game: &Game, out: &mut W) -> std::io::Result<()>
         use std::fmt::Write as _;
         let _ = write!(line, "{q} {prio} {owner} ");
         if g.degree(q) == 0 {
-            let sink = if owner == 0 { n } else { n + 1 };
+            // A doomed state is lost for the system whoever owns it.
+            let sink = if owner == 0 || game.is_doomed(q) {
+                n
+            } else {
+                n + 1
+            };
             let _ = write!(line, "{sink}");
         } else {
             for (i, e) in g.edges(q).enumerate() {

@@ -10,7 +10,8 @@
 //! state of W₀ has a move (system) or all moves (environment) inside Win₁. WS picks, at each
 //! system state of Win₁, the move to the successor of least rank in Win₁, the smallest action
 //! id among ties; allow(q) holds the actions whose successor is in Win₁. A state with no
-//! enabled move is lost by the player who must move there.
+//! enabled move is lost by the player who must move there; a doomed state is lost for the
+//! system whoever owns it (the iteration starts outside the environment's attractor to them).
 
 use super::attractor::{attract, Workspace};
 use crate::game::{Game, Player};
@@ -56,9 +57,26 @@ pub fn solve_buchi(game: &Game) -> Solution {
     let n = game.num_states();
     let g = &game.graph.graph;
     let mut z = StateSet::full(n);
-    let mut zc = n;
-    let mut iterations = 0;
     let mut ws = Workspace::default();
+    if !game.doomed.is_empty() {
+        // Doomed states are lost whoever owns them: start from the complement of the
+        // environment's attractor to them.
+        let mut a = StateSet::new(n);
+        attract(
+            game,
+            Player::Environment,
+            &game.doomed,
+            &z,
+            &mut ws,
+            &mut a,
+            None,
+        );
+        for q in a.iter() {
+            z.remove(q as usize);
+        }
+    }
+    let mut zc = z.count();
+    let mut iterations = 0;
     let mut y = StateSet::new(n);
     let mut a = StateSet::new(n);
     let mut rank = Vec::new();
