@@ -287,3 +287,50 @@ fn model_errors() {
     );
     assert!(matches!(undeclared, Err(Error::UnknownAction { .. })));
 }
+
+#[test]
+fn parallel_attractor_rounds_match_the_single_threaded_ones() {
+    use sensynth_core::solve::attractor::{attract_with, Workspace};
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for round in 0..6 {
+        let n = 20_000 + round * 3_000;
+        let g = random_game(&mut rng, n);
+        let target =
+            StateSet::from_bools(&(0..n).map(|_| rng.random_bool(0.05)).collect::<Vec<_>>());
+        let domain = if round % 2 == 0 {
+            StateSet::full(n)
+        } else {
+            StateSet::from_bools(&(0..n).map(|_| rng.random_bool(0.9)).collect::<Vec<_>>())
+        };
+        for player in [Player::System, Player::Environment] {
+            let (mut ws1, mut ws2) = (Workspace::default(), Workspace::default());
+            let (mut s1, mut s2) = (StateSet::new(0), StateSet::new(0));
+            let (mut l1, mut l2) = (Vec::new(), Vec::new());
+            let k1 = attract_with(
+                &g,
+                player,
+                &target,
+                &domain,
+                &mut ws1,
+                &mut s1,
+                Some(&mut l1),
+                1,
+                usize::MAX,
+            );
+            let k2 = attract_with(
+                &g,
+                player,
+                &target,
+                &domain,
+                &mut ws2,
+                &mut s2,
+                Some(&mut l2),
+                2,
+                1,
+            );
+            assert_eq!(s1, s2);
+            assert_eq!(l1, l2);
+            assert_eq!(k1, k2);
+        }
+    }
+}

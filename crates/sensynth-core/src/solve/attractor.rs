@@ -5,12 +5,17 @@
 //! layer of q is the least i with q ∈ X_i. Edges leaving D are ignored, so an opponent state
 //! whose every move leaves D (a dead end inside D) is attracted at layer 1: the opponent has no
 //! move there. Implementation: predecessor lists and a counter of not-yet-attracted successors
-//! per opponent state, processed frontier by frontier; O(|D| + |edges inside D|). A
-//! [`Workspace`] keeps the counters and frontiers between calls, so repeated attractors (the
-//! Büchi iteration) allocate nothing per call.
+//! per opponent state, processed frontier by frontier; O(|D| + |edges inside D|). One word
+//! per state holds either that counter or the state's status (outside D, the player's,
+//! attracted), so each predecessor costs one memory read. Large frontiers are split over the
+//! cores: the words are atomic and a state is claimed by exactly one thread (compare and
+//! swap), and since a state joins round i + 1 iff round i's frontier completes its condition,
+//! the sets and layers do not depend on the schedule. A [`Workspace`] keeps the buffers
+//! between calls, so repeated attractors (the Büchi iteration) allocate nothing per call.
 
 use crate::game::{Game, Player};
 use crate::stateset::StateSet;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// An attractor and the round in which each of its states joined (`u32::MAX` outside).
 #[derive(Clone, Debug)]
@@ -23,18 +28,72 @@ pub struct Attractor {
     pub num_layers: u32,
 }
 
-// Status words of `Workspace::count` besides the counters of opponent states.
+// Status words of `Workspace::count` besides the counters of opponent states. A counter
+// that reaches 0 is being claimed; it becomes DONE right after.
 const OUT: u32 = u32::MAX;
 const PLAYER: u32 = u32::MAX - 1;
 const DONE: u32 = u32::MAX - 2;
 
+/// Frontiers smaller than this are processed on one thread.
+const PARALLEL_FRONTIER: usize = 1 << 14;
+
 /// Reusable buffers of [`attract`].
 #[derive(Default)]
 pub struct Workspace {
-    count: Vec<u32>,
+    count: Vec<AtomicU32>,
     frontier: Vec<u32>,
     next: Vec<u32>,
     vacuous: Vec<u32>,
+}
+
+/// One predecessor visit on the single-threaded path: does `p` join now?
+#[inline]
+fn visit(word: &mut u32) -> bool {
+    match *word {
+        OUT | DONE | 0 => false,
+        PLAYER => {
+            *word = DONE;
+            true
+        }
+        c => {
+            *word = c - 1;
+            if c == 1 {
+                *word = DONE;
+            }
+            c == 1
+        }
+    }
+}
+
+/// One predecessor visit shared between threads: true for the one thread that claims `p`.
+#[inline]
+fn visit_shared(word: &AtomicU32) -> bool {
+    let mut v = word.load(Relaxed);
+    loop {
+        match v {
+            OUT | DONE | 0 => return false,
+            PLAYER => {
+                return word
+                    .compare_exchange(PLAYER, DONE, Relaxed, Relaxed)
+                    .is_ok()
+            }
+            c => match word.compare_exchange_weak(c, c - 1, Relaxed, Relaxed) {
+                Ok(_) => {
+                    if c == 1 {
+                        word.store(DONE, Relaxed);
+                    }
+                    return c == 1;
+                }
+                Err(now) => v = now,
+            },
+        }
+    }
+}
+
+fn threads() -> usize {
+    std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 8)
 }
 
 /// Attr_`player`(`target`) inside `domain`, written into `set` (cleared first) and, if given,
@@ -46,13 +105,40 @@ pub fn attract(
     domain: &StateSet,
     ws: &mut Workspace,
     set: &mut StateSet,
+    layer: Option<&mut Vec<u32>>,
+) -> u32 {
+    attract_with(
+        game,
+        player,
+        target,
+        domain,
+        ws,
+        set,
+        layer,
+        threads(),
+        PARALLEL_FRONTIER,
+    )
+}
+
+/// [`attract`] with an explicit number of threads and the smallest frontier worth splitting
+/// (the results are the same for every choice; exposed for tests).
+#[allow(clippy::too_many_arguments)]
+pub fn attract_with(
+    game: &Game,
+    player: Player,
+    target: &StateSet,
+    domain: &StateSet,
+    ws: &mut Workspace,
+    set: &mut StateSet,
     mut layer: Option<&mut Vec<u32>>,
+    threads: usize,
+    parallel_frontier: usize,
 ) -> u32 {
     let n = game.num_states();
     let g = &game.graph.graph;
     *set = StateSet::new(n);
     if ws.count.len() != n {
-        ws.count = vec![0; n];
+        ws.count = (0..n).map(|_| AtomicU32::new(0)).collect();
     }
     if let Some(l) = layer.as_deref_mut() {
         l.clear();
@@ -60,37 +146,35 @@ pub fn attract(
     }
     ws.frontier.clear();
     ws.vacuous.clear();
-    // Initial counters, split over the cores by ranges of states (each thread writes its own
-    // counters and lists; the lists are concatenated in range order).
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |t| t.get())
-        .clamp(1, 8);
-    let threads = if n < 1 << 16 { 1 } else { threads };
-    let chunk = n.div_ceil(threads).max(1);
+    // Initial words, split over the cores by ranges of states (each thread writes its own
+    // words and lists; the lists are concatenated in range order).
+    let init_threads = if n < 1 << 16 { 1 } else { threads.max(1) };
+    let chunk = n.div_ceil(init_threads).max(1);
     let parts: Vec<(Vec<u32>, Vec<u32>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = ws
             .count
             .chunks_mut(chunk)
             .enumerate()
-            .map(|(t, counts)| {
+            .map(|(t, words)| {
                 scope.spawn(move || {
                     let (mut targets, mut vacuous) = (Vec::new(), Vec::new());
                     let lo = t * chunk;
-                    for (k, c) in counts.iter_mut().enumerate() {
+                    for (k, w) in words.iter_mut().enumerate() {
                         let q = (lo + k) as u32;
+                        let w = w.get_mut();
                         if !domain.contains(q as usize) {
-                            *c = OUT;
+                            *w = OUT;
                         } else if target.contains(q as usize) {
-                            *c = DONE;
+                            *w = DONE;
                             targets.push(q);
                         } else if game.owner(q) == player {
-                            *c = PLAYER;
+                            *w = PLAYER;
                         } else {
-                            *c = g
+                            *w = g
                                 .edges(q)
                                 .filter(|&e| domain.contains(g.dst(e) as usize))
                                 .count() as u32;
-                            if *c == 0 {
+                            if *w == 0 {
                                 vacuous.push(q);
                             }
                         }
@@ -120,34 +204,52 @@ pub fn attract(
         ws.next.clear();
         if round == 0 {
             for &q in &ws.vacuous {
-                ws.count[q as usize] = DONE;
-                set.insert(q as usize);
-                if let Some(l) = layer.as_deref_mut() {
-                    l[q as usize] = 1;
-                }
+                *ws.count[q as usize].get_mut() = DONE;
                 ws.next.push(q);
             }
         }
-        for &q in &ws.frontier {
-            for &p in game.rev.preds(q) {
-                let pu = p as usize;
-                // One read per predecessor: the state's status and counter share a word.
-                let joins = match ws.count[pu] {
-                    OUT | DONE => false,
-                    PLAYER => true,
-                    c => {
-                        ws.count[pu] = c - 1;
-                        c == 1
+        if threads > 1 && ws.frontier.len() >= parallel_frontier.max(1) {
+            let size = ws.frontier.len().div_ceil(threads);
+            let count = &ws.count;
+            let claimed: Vec<Vec<u32>> = std::thread::scope(|scope| {
+                let handles: Vec<_> = ws
+                    .frontier
+                    .chunks(size)
+                    .map(|part| {
+                        scope.spawn(move || {
+                            let mut mine = Vec::new();
+                            for &q in part {
+                                for &p in game.rev.preds(q) {
+                                    if visit_shared(&count[p as usize]) {
+                                        mine.push(p);
+                                    }
+                                }
+                            }
+                            mine
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    .collect()
+            });
+            for mine in claimed {
+                ws.next.extend(mine);
+            }
+        } else {
+            for &q in &ws.frontier {
+                for &p in game.rev.preds(q) {
+                    if visit(ws.count[p as usize].get_mut()) {
+                        ws.next.push(p);
                     }
-                };
-                if joins {
-                    ws.count[pu] = DONE;
-                    set.insert(pu);
-                    if let Some(l) = layer.as_deref_mut() {
-                        l[pu] = round + 1;
-                    }
-                    ws.next.push(p);
                 }
+            }
+        }
+        for &p in &ws.next {
+            set.insert(p as usize);
+            if let Some(l) = layer.as_deref_mut() {
+                l[p as usize] = round + 1;
             }
         }
         round += 1;
