@@ -183,3 +183,37 @@ def test_pgsolver_with_doomed_environment_states_agrees_with_spot():
     spot.solve_parity_game(a)
     w = spot.get_state_winners(a)  # False: player Even (the system) wins
     assert [not bool(w[q]) for q in range(3)] == sol.win.tolist()
+
+
+def test_components_arena_equals_the_same_arena_from_arrays():
+    rng = np.random.default_rng(5)
+    r, k = 5, 4
+    sys_next = rng.integers(-1, r, size=(r, 3))
+    env_next = rng.integers(-1, k, size=(k, 2))
+    n = 2 * r * k
+    src, act, dst = [], [], []
+    for x in range(r):
+        for w in range(k):
+            for a in range(3):
+                if sys_next[x, a] >= 0:
+                    src.append(x * k + w)
+                    act.append(a)
+                    dst.append(r * k + sys_next[x, a] * k + w)
+    for x in range(r):
+        for w in range(k):
+            for b in range(2):
+                if env_next[w, b] >= 0:
+                    src.append(r * k + x * k + w)
+                    act.append(b)
+                    dst.append(x * k + env_next[w, b])
+    labels = rng.random((n, 2)) < 0.3
+    common = dict(sys_actions=["a", "b", "c"], env_actions=["x", "y"], initial=[0, 1],
+                  props=["p", "q"], labels=labels)
+    a1 = ss.Arena.from_components(sys_next=sys_next, env_next=env_next, **common)
+    a2 = ss.Arena.from_arrays(owner=np.repeat([1, 2], r * k), src=src, action=act, dst=dst, **common)
+    for arr1, arr2 in zip(a1.core.edges(), a2.core.edges()):
+        assert np.array_equal(arr1, arr2)
+    g1, g2 = ss.product(a1, "GF p & G !q"), ss.product(a2, "GF p & G !q")
+    assert np.array_equal(ss.solve(g1).win, ss.solve(g2).win)
+    with pytest.raises(ss.ModelError, match="outside 0..4"):
+        ss.Arena.from_components(sys_next=sys_next + 1, env_next=env_next, **common)

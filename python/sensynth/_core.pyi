@@ -29,6 +29,27 @@ class Arena:
         truth_key: U32 | None = None,
         enable_key: U32 | None = None,
     ) -> None: ...
+    @staticmethod
+    def from_components(
+        num_sys: int,
+        num_env: int,
+        sys_next: U32,
+        env_next: U32,
+        sys_actions: list[str],
+        env_actions: list[str],
+        obs: U32,
+        initial: U32,
+        props: list[str],
+        labels: npt.NDArray[np.bool_],
+        sensor_names: list[str],
+        sensor_truth: npt.NDArray[np.bool_] | None = None,
+        sensor_enabled: npt.NDArray[np.bool_] | None = None,
+        truth_key: U32 | None = None,
+        enable_key: U32 | None = None,
+    ) -> Arena: ...
+    def edges(self) -> tuple[U32, U32, U32]: ...
+    @property
+    def owner(self) -> npt.NDArray[np.uint8]: ...
     @property
     def num_states(self) -> int: ...
     @property

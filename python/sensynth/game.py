@@ -187,6 +187,67 @@ def _observations_from(columns: np.ndarray, owner: np.ndarray) -> np.ndarray:
     return inverse.reshape(-1).astype(np.uint32)
 
 
+def _resolve_model(
+    own: np.ndarray,
+    props: Sequence[str],
+    labels: Any,
+    obs: Any,
+    observable: Sequence[str] | None,
+    predicates: Mapping[str, Any] | None,
+    sensors: Sequence[Sensor] | SensorBank | None,
+) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, SensorBank]:
+    """Labels, predicates, observations and sensors of an arena, checked against its states."""
+    n = len(own)
+    props_l = list(props)
+    if labels is None:
+        lab = np.zeros((n, len(props_l)), dtype=bool)
+    elif isinstance(labels, Mapping):
+        unknown = [p for p in labels if p not in props_l]
+        if unknown:
+            raise ModelError(f"labels: {unknown[0]!r} is not a declared proposition")
+        lab = np.zeros((n, len(props_l)), dtype=bool)
+        for j, p in enumerate(props_l):
+            if p in labels:
+                lab[:, j] = _mask(labels[p], n, f"labels[{p!r}]")
+    else:
+        lab = np.asarray(labels, dtype=bool)
+        if lab.shape != (n, len(props_l)):
+            raise ModelError(f"labels: expected shape ({n}, {len(props_l)}), got {lab.shape}")
+    preds = {name: _mask(m, n, f"predicate {name!r}") for name, m in (predicates or {}).items()}
+    clash = [p for p in preds if p in props_l]
+    if clash:
+        raise ModelError(f"predicate {clash[0]!r} has the name of a proposition")
+
+    def resolve(value: Any, what: str) -> np.ndarray:
+        if isinstance(value, str):
+            if value in preds:
+                return preds[value]
+            if value in props_l:
+                return lab[:, props_l.index(value)]
+            known = ", ".join([*props_l, *preds]) or "none"
+            raise ModelError(f"{what}: unknown predicate {value!r} (known: {known})")
+        return _mask(value, n, what)
+
+    if obs is not None:
+        obs_a = _as_ids(obs, "obs")
+        if len(obs_a) != n:
+            raise ModelError(f"obs: expected {n} entries, got {len(obs_a)}")
+    elif observable is not None:
+        cols = (
+            np.column_stack([resolve(p, "observable") for p in observable])
+            if observable
+            else np.zeros((n, 0))
+        )
+        obs_a = _observations_from(cols, own)
+    else:
+        obs_a = np.arange(n, dtype=np.uint32)
+    if isinstance(sensors, SensorBank):
+        bank = sensors
+    else:
+        bank = SensorBank.from_sensors(n, list(sensors or []), resolve)
+    return lab, preds, obs_a, bank
+
+
 class Arena:
     """A labelled turn-based arena M, stored in Rust.
 
@@ -201,22 +262,21 @@ class Arena:
         owner: np.ndarray,
         obs: np.ndarray,
         initial: np.ndarray,
-        src: np.ndarray,
-        action: np.ndarray,
-        dst: np.ndarray,
         sys_actions: list[str],
         env_actions: list[str],
         props: list[str],
         labels: np.ndarray,
         predicates: dict[str, np.ndarray],
         sensors: SensorBank,
+        edges: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        core: _core.Arena | None = None,
         state_names: list[str] | None = None,
         states: list[Hashable] | None = None,
     ) -> None:
         self.owner = owner
         self.obs = obs
         self.initial = initial
-        self.src, self.action, self.dst = src, action, dst
+        self._edges = edges
         self.sys_actions, self.env_actions = sys_actions, env_actions
         self.props = props
         self.labels = labels
@@ -225,19 +285,43 @@ class Arena:
         self.state_names = state_names
         self.states = states
         self._index = {s: i for i, s in enumerate(states)} if states is not None else None
+        if core is not None:
+            self.core = core
+            return
+        if edges is None:
+            raise InvalidArgumentError("Arena(): give the edges or a built core arena")
         self.core = _core.Arena(
             owner,
             obs,
             initial,
-            src,
-            action,
-            dst,
+            *edges,
             sys_actions,
             env_actions,
             props,
             np.ascontiguousarray(labels, dtype=bool).reshape(len(owner), len(props)),
             **sensors.core_args(),
         )
+
+    def _edge_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._edges is None:
+            s, a, d = self.core.edges()
+            self._edges = (np.asarray(s), np.asarray(a), np.asarray(d))
+        return self._edges
+
+    @property
+    def src(self) -> np.ndarray:
+        """Transition sources (CSR order for arenas built from components)."""
+        return self._edge_arrays()[0]
+
+    @property
+    def action(self) -> np.ndarray:
+        """Transition action ids, in the namespace of the source's owner."""
+        return self._edge_arrays()[1]
+
+    @property
+    def dst(self) -> np.ndarray:
+        """Transition targets."""
+        return self._edge_arrays()[2]
 
     @classmethod
     def from_arrays(
@@ -284,71 +368,100 @@ class Arena:
                 an empty initial set.
         """
         own = _as_owner(owner)
-        n = len(own)
         sys_a, env_a = list(sys_actions), list(env_actions)
         src_a = _as_ids(src, "src")
         dst_a = _as_ids(dst, "dst")
         act_a = _action_ids(action, src_a, own, sys_a, env_a)
-        props_l = list(props)
-        if labels is None:
-            lab = np.zeros((n, len(props_l)), dtype=bool)
-        elif isinstance(labels, Mapping):
-            unknown = [p for p in labels if p not in props_l]
-            if unknown:
-                raise ModelError(f"labels: {unknown[0]!r} is not a declared proposition")
-            lab = np.zeros((n, len(props_l)), dtype=bool)
-            for j, p in enumerate(props_l):
-                if p in labels:
-                    lab[:, j] = _mask(labels[p], n, f"labels[{p!r}]")
-        else:
-            lab = np.asarray(labels, dtype=bool)
-            if lab.shape != (n, len(props_l)):
-                raise ModelError(f"labels: expected shape ({n}, {len(props_l)}), got {lab.shape}")
-        preds = {name: _mask(m, n, f"predicate {name!r}") for name, m in (predicates or {}).items()}
-        clash = [p for p in preds if p in props_l]
-        if clash:
-            raise ModelError(f"predicate {clash[0]!r} has the name of a proposition")
-
-        def resolve(value: Any, what: str) -> np.ndarray:
-            if isinstance(value, str):
-                if value in preds:
-                    return preds[value]
-                if value in props_l:
-                    return lab[:, props_l.index(value)]
-                known = ", ".join([*props_l, *preds]) or "none"
-                raise ModelError(f"{what}: unknown predicate {value!r} (known: {known})")
-            return _mask(value, n, what)
-
-        if obs is not None:
-            obs_a = _as_ids(obs, "obs")
-            if len(obs_a) != n:
-                raise ModelError(f"obs: expected {n} entries, got {len(obs_a)}")
-        elif observable is not None:
-            cols = (
-                np.column_stack([resolve(p, "observable") for p in observable])
-                if observable
-                else np.zeros((n, 0))
-            )
-            obs_a = _observations_from(cols, own)
-        else:
-            obs_a = np.arange(n, dtype=np.uint32)
-        if isinstance(sensors, SensorBank):
-            bank = sensors
-        else:
-            bank = SensorBank.from_sensors(n, list(sensors or []), resolve)
+        lab, preds, obs_a, bank = _resolve_model(
+            own, props, labels, obs, observable, predicates, sensors
+        )
         return cls(
             owner=own,
             obs=obs_a,
             initial=_as_ids(np.atleast_1d(np.asarray(initial)), "initial"),
-            src=src_a,
-            action=act_a,
-            dst=dst_a,
+            edges=(src_a, act_a, dst_a),
             sys_actions=sys_a,
             env_actions=env_a,
-            props=props_l,
+            props=list(props),
             labels=lab,
             predicates=preds,
             sensors=bank,
+            state_names=list(state_names) if state_names is not None else None,
+        )
+
+    @classmethod
+    def from_components(
+        cls,
+        *,
+        sys_next: Any,
+        env_next: Any,
+        sys_actions: Sequence[str],
+        env_actions: Sequence[str],
+        initial: Any,
+        props: Sequence[str] = (),
+        labels: Any = None,
+        obs: Any = None,
+        observable: Sequence[str] | None = None,
+        predicates: Mapping[str, Any] | None = None,
+        sensors: Sequence[Sensor] | SensorBank | None = None,
+        state_names: Sequence[str] | None = None,
+    ) -> Arena:
+        """An arena of a system component and an environment component that move in turn.
+
+        The system component has R states and moves by ``sys_next[r, a]``, the environment
+        component has K states and moves by ``env_next[w, b]`` (-1: not enabled). State
+        ``turn * R * K + r * K + w`` is the system's turn (turn 0) or the environment's
+        (turn 1): a system move changes ``r`` and hands the turn over, an environment move
+        changes ``w``. The transitions are generated in Rust, so arenas of hundreds of millions
+        of transitions cost no Python arrays; the other arguments are as in
+        :meth:`from_arrays`.
+        """
+        sn = np.asarray(sys_next)
+        en = np.asarray(env_next)
+        if sn.ndim != 2 or en.ndim != 2 or sn.dtype.kind not in "iu" or en.dtype.kind not in "iu":
+            raise ModelError("from_components(): sys_next and env_next must be 2-d integer tables")
+        if sn.shape[1] != len(sys_actions) or en.shape[1] != len(env_actions):
+            raise ModelError(
+                f"from_components(): tables of shape {sn.shape} and {en.shape} do not match "
+                f"{len(sys_actions)} system and {len(env_actions)} environment actions"
+            )
+        r, k = sn.shape[0], en.shape[0]
+        for what, t, bound in (("sys_next", sn, r), ("env_next", en, k)):
+            if t.size and (t.min() < -1 or t.max() >= bound):
+                raise ModelError(f"from_components(): {what} holds a state outside 0..{bound - 1}")
+
+        def flat(t: np.ndarray) -> np.ndarray:
+            return np.where(t < 0, np.iinfo(np.uint32).max, t).astype(np.uint32).ravel()
+
+        own = np.repeat(np.array([1, 2], dtype=np.uint8), r * k)
+        lab, preds, obs_a, bank = _resolve_model(
+            own, props, labels, obs, observable, predicates, sensors
+        )
+        init = _as_ids(np.atleast_1d(np.asarray(initial)), "initial")
+        core = _core.Arena.from_components(
+            r,
+            k,
+            flat(sn),
+            flat(en),
+            list(sys_actions),
+            list(env_actions),
+            obs_a,
+            init,
+            list(props),
+            np.ascontiguousarray(lab, dtype=bool).reshape(len(own), len(props)),
+            **bank.core_args(),
+        )
+        return cls(
+            owner=own,
+            obs=obs_a,
+            initial=init,
+            sys_actions=list(sys_actions),
+            env_actions=list(env_actions),
+            props=list(props),
+            labels=lab,
+            predicates=preds,
+            sensors=bank,
+            core=core,
             state_names=list(state_names) if state_names is not None else None,
         )
 
@@ -460,7 +573,7 @@ class Arena:
     @property
     def num_edges(self) -> int:
         """Number of transitions."""
-        return len(self.src)
+        return int(self.core.num_edges)
 
     def index_of(self, state: Hashable) -> int:
         """Id of a state given by its id or (for :meth:`from_successors`) by its value."""

@@ -176,6 +176,82 @@ impl Arena {
         })
     }
 
+    /// An arena of two components moving in turn (see `sensynth_core::game::Components`).
+    #[staticmethod]
+    #[pyo3(signature = (num_sys, num_env, sys_next, env_next, sys_actions, env_actions, obs, initial, props, labels, sensor_names, sensor_truth=None, sensor_enabled=None, truth_key=None, enable_key=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_components(
+        py: Python<'_>,
+        num_sys: usize,
+        num_env: usize,
+        sys_next: PyReadonlyArray1<'_, u32>,
+        env_next: PyReadonlyArray1<'_, u32>,
+        sys_actions: Vec<String>,
+        env_actions: Vec<String>,
+        obs: PyReadonlyArray1<'_, u32>,
+        initial: PyReadonlyArray1<'_, u32>,
+        props: Vec<String>,
+        labels: PyReadonlyArray2<'_, bool>,
+        sensor_names: Vec<String>,
+        sensor_truth: Option<PyReadonlyArray2<'_, bool>>,
+        sensor_enabled: Option<PyReadonlyArray2<'_, bool>>,
+        truth_key: Option<PyReadonlyArray1<'_, u32>>,
+        enable_key: Option<PyReadonlyArray1<'_, u32>>,
+    ) -> PyResult<Self> {
+        let comp = sensynth_core::game::Components {
+            num_sys,
+            num_env,
+            sys_next: slice(&sys_next, "sys_next")?.to_vec(),
+            env_next: slice(&env_next, "env_next")?.to_vec(),
+            sys_actions,
+            env_actions,
+        };
+        let obs = slice(&obs, "obs")?.to_vec();
+        let init = slice(&initial, "initial")?.to_vec();
+        let tg = py.detach(move || comp.turn_graph(obs, &init)).py()?;
+        let n = tg.num_states();
+        let (rows, cols, l) = matrix(&labels, "labels")?;
+        if rows != n || cols != props.len() {
+            return Err(Error::LengthMismatch {
+                what: "label table (states × propositions)".into(),
+                expected: n * props.len(),
+                got: rows * cols,
+            })
+            .py();
+        }
+        let sensors = build_sensors(
+            n,
+            sensor_names,
+            sensor_truth,
+            sensor_enabled,
+            truth_key,
+            enable_key,
+        )?;
+        let inner = sensynth_core::game::Arena::new(tg, props, l, sensors).py()?;
+        Ok(Arena {
+            inner: Arc::new(inner),
+        })
+    }
+
+    /// (src, action, dst) of every transition, in CSR order.
+    fn edges<'py>(&self, py: Python<'py>) -> EdgeArrays<'py> {
+        let g = &self.inner.graph.graph;
+        (
+            PyArray1::from_vec(py, g.sources()),
+            PyArray1::from_slice(py, g.actions()),
+            PyArray1::from_slice(py, g.targets()),
+        )
+    }
+
+    /// Owner per state (1 system, 2 environment).
+    #[getter]
+    fn owner<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
+        PyArray1::from_vec(
+            py,
+            self.inner.graph.owner.iter().map(|&p| p as u8).collect(),
+        )
+    }
+
     /// Number of states.
     #[getter]
     fn num_states(&self) -> usize {

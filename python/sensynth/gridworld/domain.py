@@ -233,10 +233,10 @@ class Gridworld:
         return out
 
     def estimated_arena_bytes(self) -> int:
-        """Peak bytes of building the arena (numpy arrays and the Rust copy)."""
+        """Peak bytes of building the arena (per-state numpy arrays and the Rust CSR)."""
         R, K = self.num_free, self.num_configs
         moves = len(ROBOT_MOVES) + len(WUMPUS_MOVES) ** len(self.wumpuses)
-        return 2 * R * K * (30 + 28 * moves // 2)
+        return 2 * R * K * (30 + 8 * moves // 2)
 
     def arena(self, *, max_memory: int | None = None) -> Arena:
         """Build the arena (all states, vectorised; ids and edges as uint32).
@@ -261,48 +261,13 @@ class Gridworld:
         fc = self.free_cells
         n = 2 * R * K
         u32 = np.uint32
-        # Robot moves: (R, 8) target free-cell index or -1.
+        # Robot moves: (R, 8) target free-cell index or -1; Wumpus moves: (K, A_env).
         tx = fc[:, 0:1] + np.array([d[0] for d in ROBOT_MOVES.values()])[None, :]
         ty = fc[:, 1:2] + np.array([d[1] for d in ROBOT_MOVES.values()])[None, :]
         inside = (tx >= 0) & (tx < self.width) & (ty >= 0) & (ty < self.height)
         tgt = np.full(tx.shape, -1, dtype=np.int64)
         tgt[inside] = self._cell_index[tx[inside], ty[inside]]
-        r_idx, a_idx = np.nonzero(tgt >= 0)
         step = self._wumpus_step()
-        w_idx, e_idx = np.nonzero(step >= 0)
-        m_sys, m_env = len(r_idx) * K, R * len(w_idx)
-        # Edge arrays are written in place (no concatenation copies): robot moves
-        # (0, r, w) -> (1, r', w), then Wumpus moves (1, r, w) -> (0, r, w').
-        src = np.empty(m_sys + m_env, dtype=u32)
-        dst = np.empty(m_sys + m_env, dtype=u32)
-        act = np.empty(m_sys + m_env, dtype=u32)
-        w_all = np.arange(K, dtype=u32)
-        shape_sys = (len(r_idx), K)
-        np.add(
-            (r_idx.astype(u32) * u32(K))[:, None],
-            w_all[None, :],
-            out=src[:m_sys].reshape(shape_sys),
-        )
-        np.add(
-            (u32(R * K) + tgt[r_idx, a_idx].astype(u32) * u32(K))[:, None],
-            w_all[None, :],
-            out=dst[:m_sys].reshape(shape_sys),
-        )
-        act[:m_sys].reshape(shape_sys)[:] = a_idx.astype(u32)[:, None]
-        r_all = np.arange(R, dtype=u32) * u32(K)
-        shape_env = (R, len(w_idx))
-        np.add(
-            r_all[:, None],
-            (u32(R * K) + w_idx.astype(u32))[None, :],
-            out=src[m_sys:].reshape(shape_env),
-        )
-        np.add(
-            r_all[:, None],
-            step[w_idx, e_idx].astype(u32)[None, :],
-            out=dst[m_sys:].reshape(shape_env),
-        )
-        act[m_sys:].reshape(shape_env)[:] = e_idx.astype(u32)[None, :]
-        owner = np.repeat(np.array([1, 2], dtype=np.uint8), R * K)
         # Per (robot cell, configuration) facts, then tiled over the two turns.
         props = sorted(self.regions) + ["crash"]
         labels = np.zeros((2, R, K, len(props)), dtype=bool)
@@ -323,12 +288,10 @@ class Gridworld:
         r_of = np.empty(n, dtype=u32)
         r_of.reshape(2, R, K)[:] = np.arange(R, dtype=u32)[None, :, None]
         w_of = np.empty(n, dtype=u32)
-        w_of.reshape(2 * R, K)[:] = w_all[None, :]
-        return Arena.from_arrays(
-            owner=owner,
-            src=src,
-            action=act,
-            dst=dst,
+        w_of.reshape(2 * R, K)[:] = np.arange(K, dtype=u32)[None, :]
+        return Arena.from_components(
+            sys_next=tgt,
+            env_next=step,
             sys_actions=list(ROBOT_MOVES),
             env_actions=self.env_action_names(),
             initial=self.initial_states(),

@@ -85,3 +85,132 @@ impl Arena {
             })
     }
 }
+
+/// An arena given as two components that move in turn: the system's component has `R`
+/// states and moves by `sys_next[r·|Σ₁| + a]`, the environment's has `K` states and moves by
+/// `env_next[w·|Σ₂| + b]` (`u32::MAX`: not enabled). Arena state `turn·R·K + r·K + w` is the
+/// system's turn (turn 0) or the environment's (turn 1) with the components in `r` and `w`;
+/// a system move changes `r` and hands the turn over, an environment move changes `w`. This is
+/// the robot-against-environment shape of the gridworld, built straight into CSR form (rows
+/// come out sorted, nothing to validate per edge).
+#[derive(Clone, Debug)]
+pub struct Components {
+    /// Number of system component states R.
+    pub num_sys: usize,
+    /// Number of environment component states K.
+    pub num_env: usize,
+    /// System moves, R × |Σ₁| row-major.
+    pub sys_next: Vec<u32>,
+    /// Environment moves, K × |Σ₂| row-major.
+    pub env_next: Vec<u32>,
+    /// System action names.
+    pub sys_actions: Vec<String>,
+    /// Environment action names.
+    pub env_actions: Vec<String>,
+}
+
+impl Components {
+    /// The turn graph of the components with the given observations and initial states.
+    pub fn turn_graph(self, obs: Vec<u32>, initial: &[u32]) -> Result<TurnGraph> {
+        use super::{check_observations, CsrBuilder, Player};
+        let (r, k) = (self.num_sys, self.num_env);
+        let (na, nb) = (self.sys_actions.len(), self.env_actions.len());
+        for (what, table, rows, cols, bound) in [
+            ("system moves", &self.sys_next, r, na, r),
+            ("environment moves", &self.env_next, k, nb, k),
+        ] {
+            if table.len() != rows * cols {
+                return Err(Error::LengthMismatch {
+                    what: format!("{what} table"),
+                    expected: rows * cols,
+                    got: table.len(),
+                });
+            }
+            if let Some(&bad) = table
+                .iter()
+                .find(|&&t| t != u32::MAX && t as usize >= bound)
+            {
+                return Err(Error::UnknownState {
+                    context: format!("{what} table"),
+                    id: bad as u64,
+                    num_states: bound,
+                });
+            }
+        }
+        let n = 2 * r * k;
+        if n >= u32::MAX as usize {
+            return Err(Error::BudgetExceeded {
+                what: "number of states".into(),
+                limit: u32::MAX as u64 - 1,
+            });
+        }
+        if obs.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "observation array".into(),
+                expected: n,
+                got: obs.len(),
+            });
+        }
+        let deg_sys = (0..r).map(|x| {
+            self.sys_next[x * na..(x + 1) * na]
+                .iter()
+                .filter(|&&t| t != u32::MAX)
+                .count()
+        });
+        let deg_env: usize = (0..k)
+            .map(|w| {
+                self.env_next[w * nb..(w + 1) * nb]
+                    .iter()
+                    .filter(|&&t| t != u32::MAX)
+                    .count()
+            })
+            .sum();
+        let edges = deg_sys.sum::<usize>() * k + r * deg_env;
+        let mut csr = CsrBuilder::with_capacity(n, edges);
+        for x in 0..r {
+            let row = &self.sys_next[x * na..(x + 1) * na];
+            for w in 0..k {
+                for (a, &x2) in row.iter().enumerate() {
+                    if x2 != u32::MAX {
+                        csr.push_edge(a as u32, (r * k + x2 as usize * k + w) as u32);
+                    }
+                }
+                csr.end_row()?;
+            }
+        }
+        for x in 0..r {
+            for w in 0..k {
+                for (b, &w2) in self.env_next[w * nb..(w + 1) * nb].iter().enumerate() {
+                    if w2 != u32::MAX {
+                        csr.push_edge(b as u32, (x * k + w2 as usize) as u32);
+                    }
+                }
+                csr.end_row()?;
+            }
+        }
+        let mut owner = vec![Player::System; n];
+        owner[r * k..].fill(Player::Environment);
+        check_observations(&owner, &obs)?;
+        let mut init = initial.to_vec();
+        if init.is_empty() {
+            return Err(Error::EmptyInitial);
+        }
+        if let Some(&bad) = init.iter().find(|&&q| q as usize >= n) {
+            return Err(Error::UnknownState {
+                context: "initial state".into(),
+                id: bad as u64,
+                num_states: n,
+            });
+        }
+        init.sort_unstable();
+        init.dedup();
+        Ok(TurnGraph {
+            owner,
+            obs,
+            initial: init,
+            graph: csr.finish(),
+            sys_actions: self.sys_actions,
+            env_actions: self.env_actions,
+        })
+    }
+}

@@ -10,7 +10,7 @@ pub mod arena;
 pub mod graph;
 pub mod sensors;
 
-pub use arena::Arena;
+pub use arena::{Arena, Components};
 pub use graph::{Csr, CsrBuilder, Reverse};
 pub use sensors::{Sensor, Sensors};
 
@@ -221,24 +221,39 @@ impl TurnGraph {
 
 /// The turn must be observable: every observation class holds states of one owner only.
 pub fn check_observations(owner: &[Player], obs: &[u32]) -> Result<()> {
+    let mixed = |o: u32, p0: Player, q0: u32, q: u32| {
+        let (s, e) = if p0 == Player::System {
+            (q0, q)
+        } else {
+            (q, q0)
+        };
+        Err(Error::MixedObservation {
+            obs: o,
+            system_state: s,
+            environment_state: e,
+        })
+    };
+    let max = obs.iter().copied().max().unwrap_or(0) as usize;
+    if max <= 4 * obs.len() + 1024 {
+        // Dense ids (the usual case): the first state of each observation, in a table.
+        let mut first = vec![u32::MAX; max + 1];
+        for (q, (&p, &o)) in owner.iter().zip(obs).enumerate() {
+            let f = &mut first[o as usize];
+            if *f == u32::MAX {
+                *f = q as u32;
+            } else if owner[*f as usize] != p {
+                return mixed(o, owner[*f as usize], *f, q as u32);
+            }
+        }
+        return Ok(());
+    }
     let mut seen: FxHashMap<u32, (Player, u32)> = FxHashMap::default();
     for (q, (&p, &o)) in owner.iter().zip(obs).enumerate() {
         match seen.get(&o) {
             None => {
                 seen.insert(o, (p, q as u32));
             }
-            Some(&(p0, q0)) if p0 != p => {
-                let (s, e) = if p0 == Player::System {
-                    (q0, q as u32)
-                } else {
-                    (q as u32, q0)
-                };
-                return Err(Error::MixedObservation {
-                    obs: o,
-                    system_state: s,
-                    environment_state: e,
-                });
-            }
+            Some(&(p0, q0)) if p0 != p => return mixed(o, p0, q0, q as u32),
             Some(_) => {}
         }
     }
