@@ -302,6 +302,8 @@ fn parallel_attractor_rounds_match_the_single_threaded_ones() {
         } else {
             StateSet::from_bools(&(0..n).map(|_| rng.random_bool(0.9)).collect::<Vec<_>>())
         };
+        // A full domain is closed, so the lazy counters must give the same result there.
+        let closed = round % 2 == 0;
         for player in [Player::System, Player::Environment] {
             let (mut ws1, mut ws2) = (Workspace::default(), Workspace::default());
             let (mut s1, mut s2) = (StateSet::new(0), StateSet::new(0));
@@ -314,6 +316,7 @@ fn parallel_attractor_rounds_match_the_single_threaded_ones() {
                 &mut ws1,
                 &mut s1,
                 Some(&mut l1),
+                false,
                 1,
                 usize::MAX,
             );
@@ -325,6 +328,7 @@ fn parallel_attractor_rounds_match_the_single_threaded_ones() {
                 &mut ws2,
                 &mut s2,
                 Some(&mut l2),
+                closed,
                 2,
                 1,
             );

@@ -33,6 +33,8 @@ pub struct Attractor {
 const OUT: u32 = u32::MAX;
 const PLAYER: u32 = u32::MAX - 1;
 const DONE: u32 = u32::MAX - 2;
+/// An opponent state whose counter is computed at its first visit (closed domains).
+const UNSEEN: u32 = u32::MAX - 3;
 
 /// Frontiers smaller than this are processed on one thread.
 const PARALLEL_FRONTIER: usize = 1 << 14;
@@ -46,9 +48,21 @@ pub struct Workspace {
     vacuous: Vec<u32>,
 }
 
+/// Successors of `p` inside the domain: the counter of an opponent state.
+#[inline]
+fn successors_in(game: &Game, domain: &StateSet, p: u32) -> u32 {
+    let g = &game.graph.graph;
+    g.edges(p)
+        .filter(|&e| domain.contains(g.dst(e) as usize))
+        .count() as u32
+}
+
 /// One predecessor visit on the single-threaded path: does `p` join now?
 #[inline]
-fn visit(word: &mut u32) -> bool {
+fn visit(word: &mut u32, fresh: impl FnOnce() -> u32) -> bool {
+    if *word == UNSEEN {
+        *word = fresh();
+    }
     match *word {
         OUT | DONE | 0 => false,
         PLAYER => {
@@ -67,9 +81,18 @@ fn visit(word: &mut u32) -> bool {
 
 /// One predecessor visit shared between threads: true for the one thread that claims `p`.
 #[inline]
-fn visit_shared(word: &AtomicU32) -> bool {
+fn visit_shared(word: &AtomicU32, fresh: impl Fn() -> u32) -> bool {
     let mut v = word.load(Relaxed);
     loop {
+        if v == UNSEEN {
+            // First visit: install the counter (one thread wins; the others reread).
+            let c = fresh();
+            v = match word.compare_exchange(UNSEEN, c, Relaxed, Relaxed) {
+                Ok(_) => c,
+                Err(now) => now,
+            };
+            continue;
+        }
         match v {
             OUT | DONE | 0 => return false,
             PLAYER => {
@@ -107,17 +130,25 @@ pub fn attract(
     set: &mut StateSet,
     layer: Option<&mut Vec<u32>>,
 ) -> u32 {
-    attract_with(
-        game,
-        player,
-        target,
-        domain,
-        ws,
-        set,
-        layer,
-        threads(),
-        PARALLEL_FRONTIER,
-    )
+    let (t, pf) = (threads(), PARALLEL_FRONTIER);
+    attract_with(game, player, target, domain, ws, set, layer, false, t, pf)
+}
+
+/// [`attract`] for a *closed* domain: every opponent state of the domain that has a move has
+/// one inside the domain (true of the Büchi iteration's domains). The opponent's counters are
+/// then computed at their first visit, so a small attractor costs little more than its own
+/// edges, and dead ends are found by degree.
+pub fn attract_closed(
+    game: &Game,
+    player: Player,
+    target: &StateSet,
+    domain: &StateSet,
+    ws: &mut Workspace,
+    set: &mut StateSet,
+    layer: Option<&mut Vec<u32>>,
+) -> u32 {
+    let (t, pf) = (threads(), PARALLEL_FRONTIER);
+    attract_with(game, player, target, domain, ws, set, layer, true, t, pf)
 }
 
 /// [`attract`] with an explicit number of threads and the smallest frontier worth splitting
@@ -131,6 +162,7 @@ pub fn attract_with(
     ws: &mut Workspace,
     set: &mut StateSet,
     mut layer: Option<&mut Vec<u32>>,
+    closed: bool,
     threads: usize,
     parallel_frontier: usize,
 ) -> u32 {
@@ -169,6 +201,13 @@ pub fn attract_with(
                             targets.push(q);
                         } else if game.owner(q) == player {
                             *w = PLAYER;
+                        } else if closed {
+                            if g.degree(q) == 0 {
+                                *w = 0;
+                                vacuous.push(q);
+                            } else {
+                                *w = UNSEEN;
+                            }
                         } else {
                             *w = g
                                 .edges(q)
@@ -220,7 +259,9 @@ pub fn attract_with(
                             let mut mine = Vec::new();
                             for &q in part {
                                 for &p in game.rev.preds(q) {
-                                    if visit_shared(&count[p as usize]) {
+                                    if visit_shared(&count[p as usize], || {
+                                        successors_in(game, domain, p)
+                                    }) {
                                         mine.push(p);
                                     }
                                 }
@@ -240,7 +281,9 @@ pub fn attract_with(
         } else {
             for &q in &ws.frontier {
                 for &p in game.rev.preds(q) {
-                    if visit(ws.count[p as usize].get_mut()) {
+                    if visit(ws.count[p as usize].get_mut(), || {
+                        successors_in(game, domain, p)
+                    }) {
                         ws.next.push(p);
                     }
                 }

@@ -3,6 +3,10 @@
 //! Win₁ = νZ. Attr₁(F ∩ CPre₁(Z)) inside Z, computed by the classic iteration: Y = Attr₁ of the
 //! accepting states of Z that can stay in Z; if Y = Z stop, else remove Attr₂(Z \ Y) from Z.
 //! Each round is linear, at most |Q| rounds: O(|Q|·|E|) worst case, few rounds in practice.
+//! Every domain of the iteration is closed (an environment state of Z has all its moves in Z,
+//! a system state of Z some), so the environment's attractors, usually small, count the
+//! system's successors lazily; the system's attractors, usually most of Z, count eagerly
+//! in one streaming pass.
 //!
 //! Then the rank layers: W₀ = F ∩ Win₁ and W_i the states that Attr₁(W₀) inside Win₁ adds in
 //! its i-th breadth-first round (so ranks are canonical). A system state of W_i, i > 0, has a
@@ -13,7 +17,7 @@
 //! enabled move is lost by the player who must move there; a doomed state is lost for the
 //! system whoever owns it (the iteration starts outside the environment's attractor to them).
 
-use super::attractor::{attract, Workspace};
+use super::attractor::{attract, attract_closed, Workspace};
 use crate::game::{Game, Player};
 use crate::stateset::StateSet;
 
@@ -62,7 +66,7 @@ pub fn solve_buchi(game: &Game) -> Solution {
         // Doomed states are lost whoever owns them: start from the complement of the
         // environment's attractor to them.
         let mut a = StateSet::new(n);
-        attract(
+        attract_closed(
             game,
             Player::Environment,
             &game.doomed,
@@ -115,7 +119,7 @@ pub fn solve_buchi(game: &Game) -> Solution {
         for q in y.iter() {
             d.remove(q as usize);
         }
-        attract(game, Player::Environment, &d, &z, &mut ws, &mut a, None);
+        attract_closed(game, Player::Environment, &d, &z, &mut ws, &mut a, None);
         for q in a.iter() {
             z.remove(q as usize);
         }
