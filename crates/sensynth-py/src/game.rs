@@ -114,6 +114,42 @@ fn build_turn_graph(
 type U32Array<'py> = Bound<'py, PyArray1<u32>>;
 type EdgeArrays<'py> = (U32Array<'py>, U32Array<'py>, U32Array<'py>);
 
+/// The arena of a validated turn graph with its labels and sensors.
+#[allow(clippy::too_many_arguments)]
+fn arena_from(
+    tg: TurnGraph,
+    props: Vec<String>,
+    labels: PyReadonlyArray2<'_, bool>,
+    sensor_names: Vec<String>,
+    sensor_truth: Option<PyReadonlyArray2<'_, bool>>,
+    sensor_enabled: Option<PyReadonlyArray2<'_, bool>>,
+    truth_key: Option<PyReadonlyArray1<'_, u32>>,
+    enable_key: Option<PyReadonlyArray1<'_, u32>>,
+) -> PyResult<Arena> {
+    let n = tg.num_states();
+    let (rows, cols, l) = matrix(&labels, "labels")?;
+    if rows != n || cols != props.len() {
+        return Err(Error::LengthMismatch {
+            what: "label table (states × propositions)".into(),
+            expected: n * props.len(),
+            got: rows * cols,
+        })
+        .py();
+    }
+    let sensors = build_sensors(
+        n,
+        sensor_names,
+        sensor_truth,
+        sensor_enabled,
+        truth_key,
+        enable_key,
+    )?;
+    let inner = sensynth_core::game::Arena::new(tg, props, l, sensors).py()?;
+    Ok(Arena {
+        inner: Arc::new(inner),
+    })
+}
+
 /// A labelled turn-based arena M (core object; use `sensynth.Arena`).
 #[pyclass(frozen, module = "sensynth._core")]
 pub struct Arena {
@@ -152,28 +188,16 @@ impl Arena {
             sys_actions,
             env_actions,
         )?;
-        let n = tg.num_states();
-        let (rows, cols, l) = matrix(&labels, "labels")?;
-        if rows != n || cols != props.len() {
-            return Err(Error::LengthMismatch {
-                what: "label table (states × propositions)".into(),
-                expected: n * props.len(),
-                got: rows * cols,
-            })
-            .py();
-        }
-        let sensors = build_sensors(
-            n,
+        arena_from(
+            tg,
+            props,
+            labels,
             sensor_names,
             sensor_truth,
             sensor_enabled,
             truth_key,
             enable_key,
-        )?;
-        let inner = sensynth_core::game::Arena::new(tg, props, l, sensors).py()?;
-        Ok(Arena {
-            inner: Arc::new(inner),
-        })
+        )
     }
 
     /// An arena of two components moving in turn (see `sensynth_core::game::Components`).
@@ -209,28 +233,16 @@ impl Arena {
         let obs = slice(&obs, "obs")?.to_vec();
         let init = slice(&initial, "initial")?.to_vec();
         let tg = py.detach(move || comp.turn_graph(obs, &init)).py()?;
-        let n = tg.num_states();
-        let (rows, cols, l) = matrix(&labels, "labels")?;
-        if rows != n || cols != props.len() {
-            return Err(Error::LengthMismatch {
-                what: "label table (states × propositions)".into(),
-                expected: n * props.len(),
-                got: rows * cols,
-            })
-            .py();
-        }
-        let sensors = build_sensors(
-            n,
+        arena_from(
+            tg,
+            props,
+            labels,
             sensor_names,
             sensor_truth,
             sensor_enabled,
             truth_key,
             enable_key,
-        )?;
-        let inner = sensynth_core::game::Arena::new(tg, props, l, sensors).py()?;
-        Ok(Arena {
-            inner: Arc::new(inner),
-        })
+        )
     }
 
     /// (src, action, dst) of every transition, in CSR order.

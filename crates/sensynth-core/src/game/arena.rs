@@ -191,19 +191,7 @@ impl Components {
         let mut owner = vec![Player::System; n];
         owner[r * k..].fill(Player::Environment);
         check_observations(&owner, &obs)?;
-        let mut init = initial.to_vec();
-        if init.is_empty() {
-            return Err(Error::EmptyInitial);
-        }
-        if let Some(&bad) = init.iter().find(|&&q| q as usize >= n) {
-            return Err(Error::UnknownState {
-                context: "initial state".into(),
-                id: bad as u64,
-                num_states: n,
-            });
-        }
-        init.sort_unstable();
-        init.dedup();
+        let init = super::initial_states(initial, n)?;
         Ok(TurnGraph {
             owner,
             obs,

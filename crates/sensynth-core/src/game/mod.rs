@@ -157,19 +157,7 @@ impl TurnGraph {
                 .unwrap_or_else(|| format!("#{a}"))
         })?;
         check_observations(&owner, &obs)?;
-        let mut init: Vec<u32> = initial.to_vec();
-        if init.is_empty() {
-            return Err(Error::EmptyInitial);
-        }
-        if let Some(&bad) = init.iter().find(|&&q| q as usize >= n) {
-            return Err(Error::UnknownState {
-                context: "initial state".into(),
-                id: bad as u64,
-                num_states: n,
-            });
-        }
-        init.sort_unstable();
-        init.dedup();
+        let init = initial_states(initial, n)?;
         Ok(TurnGraph {
             owner,
             obs,
@@ -217,6 +205,24 @@ impl TurnGraph {
             Ok(q as u32)
         }
     }
+}
+
+/// The initial states, checked (non-empty, existing), sorted and distinct.
+pub fn initial_states(initial: &[u32], num_states: usize) -> Result<Vec<u32>> {
+    let mut init = initial.to_vec();
+    if init.is_empty() {
+        return Err(Error::EmptyInitial);
+    }
+    if let Some(&bad) = init.iter().find(|&&q| q as usize >= num_states) {
+        return Err(Error::UnknownState {
+            context: "initial state".into(),
+            id: bad as u64,
+            num_states,
+        });
+    }
+    init.sort_unstable();
+    init.dedup();
+    Ok(init)
 }
 
 /// The turn must be observable: every observation class holds states of one owner only.
