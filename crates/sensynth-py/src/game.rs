@@ -114,6 +114,15 @@ fn build_turn_graph(
 type U32Array<'py> = Bound<'py, PyArray1<u32>>;
 type EdgeArrays<'py> = (U32Array<'py>, U32Array<'py>, U32Array<'py>);
 
+/// (src, action, dst) of every edge of `g`, as numpy arrays.
+fn edge_arrays<'py>(py: Python<'py>, g: &sensynth_core::game::Csr) -> EdgeArrays<'py> {
+    (
+        PyArray1::from_vec(py, g.sources()),
+        PyArray1::from_slice(py, g.actions()),
+        PyArray1::from_slice(py, g.targets()),
+    )
+}
+
 /// The arena of a validated turn graph with its labels and sensors.
 #[allow(clippy::too_many_arguments)]
 fn arena_from(
@@ -247,12 +256,7 @@ impl Arena {
 
     /// (src, action, dst) of every transition, in CSR order.
     fn edges<'py>(&self, py: Python<'py>) -> EdgeArrays<'py> {
-        let g = &self.inner.graph.graph;
-        (
-            PyArray1::from_vec(py, g.sources()),
-            PyArray1::from_slice(py, g.actions()),
-            PyArray1::from_slice(py, g.targets()),
-        )
+        edge_arrays(py, &self.inner.graph.graph)
     }
 
     /// Owner per state (1 system, 2 environment).
@@ -481,12 +485,7 @@ impl Game {
 
     /// (src, action, dst) of every edge, in CSR order.
     fn edges<'py>(&self, py: Python<'py>) -> EdgeArrays<'py> {
-        let g = &self.inner.graph.graph;
-        (
-            PyArray1::from_vec(py, g.sources()),
-            PyArray1::from_slice(py, g.actions()),
-            PyArray1::from_slice(py, g.targets()),
-        )
+        edge_arrays(py, &self.inner.graph.graph)
     }
 
     /// System action names.

@@ -138,19 +138,7 @@ impl Components {
             }
         }
         let n = 2 * r * k;
-        if n >= u32::MAX as usize {
-            return Err(Error::BudgetExceeded {
-                what: "number of states".into(),
-                limit: u32::MAX as u64 - 1,
-            });
-        }
-        if obs.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "observation array".into(),
-                expected: n,
-                got: obs.len(),
-            });
-        }
+        super::check_state_count(n, obs.len())?;
         let deg_sys = (0..r).map(|x| {
             self.sys_next[x * na..(x + 1) * na]
                 .iter()

@@ -104,19 +104,7 @@ impl TurnGraph {
         env_actions: Vec<String>,
     ) -> Result<TurnGraph> {
         let n = owner.len();
-        if n >= u32::MAX as usize {
-            return Err(Error::BudgetExceeded {
-                what: "number of states".into(),
-                limit: u32::MAX as u64 - 1,
-            });
-        }
-        if obs.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "observation array".into(),
-                expected: n,
-                got: obs.len(),
-            });
-        }
+        check_state_count(n, obs.len())?;
         graph::check_edge_arrays(src, action, dst)?;
         for (i, ((&s, &a), &d)) in src.iter().zip(action).zip(dst).enumerate() {
             if s as usize >= n {
@@ -205,6 +193,24 @@ impl TurnGraph {
             Ok(q as u32)
         }
     }
+}
+
+/// `n` states fit 32-bit ids and there is one observation per state.
+pub fn check_state_count(n: usize, num_obs: usize) -> Result<()> {
+    if n >= u32::MAX as usize {
+        return Err(Error::BudgetExceeded {
+            what: "number of states".into(),
+            limit: u32::MAX as u64 - 1,
+        });
+    }
+    if num_obs != n {
+        return Err(Error::LengthMismatch {
+            what: "observation array".into(),
+            expected: n,
+            got: num_obs,
+        });
+    }
+    Ok(())
 }
 
 /// The initial states, checked (non-empty, existing), sorted and distinct.
