@@ -69,9 +69,13 @@ def group_by_obs(g: ExactRefGame, pairs: Iterable[tuple[int, int]], base: Knowle
     return [(frozenset(a), frozenset(b)) for _, (a, b) in sorted(groups.items())]
 
 
-def outcomes(g: ExactRefGame, k: Knowledge, o: Knowledge, move: Move | None):
-    """Outcomes (K', O') of a move (None: the environment's turn); O = ∅ resets to K."""
-    base = o if o else k
+def outcomes(
+    g: ExactRefGame, k: Knowledge, o: Knowledge, move: Move | None, reset_on_sense: bool = True
+):
+    """Outcomes (K', O') of a move (None: the environment's turn); O = ∅ resets to K (at a
+    sensing action only if ``reset_on_sense``: the law of the game with sensing as
+    observation keeps a breakpoint through the reads)."""
+    base = o if o or (move is not None and move[0] == "sense" and not reset_on_sense) else k
     if move is not None and move[0] == "sense":
         truth = g.sensors[int(move[1])][0]  # type: ignore[call-overload]
         parts = [(k & truth, base & truth), (k - truth, base - truth)]
@@ -208,11 +212,13 @@ def almost_sure_winning(g: ExactRefGame, sensing: bool) -> bool:
 
 
 def check_sure_controller(
-    g: ExactRefGame, choices: Callable[[Knowledge, Knowledge], list[Move]]
+    g: ExactRefGame,
+    choices: Callable[[Knowledge, Knowledge], list[Move]],
+    reset_on_sense: bool = True,
 ) -> str | None:
     """The closed loop of a sure controller (every choice, every environment move): None if
     no stuck or doomed configuration is reachable and every cycle lands in F by a physical
-    move; else what fails."""
+    move; else what fails. The controller's memory follows :func:`outcomes`."""
     start = [
         (q, k, frozenset(s for s in k if s not in g.accepting)) for k in initial_sets(g) for q in k
     ]
@@ -231,7 +237,7 @@ def check_sure_controller(
             if not mvs:
                 return f"stuck at {sorted(k)}"
             for m in mvs:
-                for k2, o2 in outcomes(g, k, o, m):
+                for k2, o2 in outcomes(g, k, o, m, reset_on_sense):
                     if m[0] == "sense":
                         if q in k2:
                             out.append(((q, k2, o2), False))

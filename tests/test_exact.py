@@ -117,26 +117,32 @@ def test_sure_matches_reference_in_both_modes(g, sensing):
     game = to_game(g)
     expected = sure_winning(g, sensing)
     for mode in ("antichain", "explicit"):
-        r = ss.solve_exact(game, sensing=sensing, objective="sure", mode=mode)
-        assert r.complete and r.sure is expected, mode
-        ctrl = r.sure_controller
-        assert ctrl is not None and ctrl.kind == "sure"
-        if expected:
-            # The controller is winning in closed loop, checked independently.
-            def choose(k, o, ctrl=ctrl):
-                return [ref_move(m) for m in ctrl.choices(sorted(k), sorted(o))]
+        for reduction in (True, False):
+            r = ss.solve_exact(
+                game, sensing=sensing, objective="sure", mode=mode, sensing_reduction=reduction
+            )
+            assert r.complete and r.sure is expected, (mode, reduction)
+            assert not r.sensing_reduced or (sensing and reduction)
+            ctrl = r.sure_controller
+            assert ctrl is not None and ctrl.kind == "sure"
+            assert ctrl.sensing_reduced is r.sensing_reduced
+            if expected:
+                # The controller is winning in closed loop, checked independently.
+                def choose(k, o, ctrl=ctrl):
+                    return [ref_move(m) for m in ctrl.choices(sorted(k), sorted(o))]
 
-            fails = check_sure_controller(g, choose)
-            assert fails is None, (mode, fails)
+                fails = check_sure_controller(g, choose, reset_on_sense=not r.sensing_reduced)
+                assert fails is None, (mode, reduction, fails)
 
 
 @settings(max_examples=300)
 @given(games(), st.booleans())
 def test_almost_sure_matches_reference(g, sensing):
     game = to_game(g)
-    r = ss.solve_exact(game, sensing=sensing, objective="almost-sure")
-    assert r.complete and r.sure is None
-    assert r.almost_sure is almost_sure_winning(g, sensing)
+    expected = almost_sure_winning(g, sensing)
+    r = ss.solve_exact(game, sensing=sensing, objective="almost-sure", sensing_reduction=False)
+    assert r.complete and r.sure is None and not r.sensing_reduced
+    assert r.almost_sure is expected
     ctrl = r.almost_sure_controller
     assert ctrl is not None and ctrl.kind == "almost-sure"
     w, allowed = almost_sure_region(g, sensing)
@@ -144,11 +150,17 @@ def test_almost_sure_matches_reference(g, sensing):
         if g.owner[min(k)] == 1:
             got = {ref_move(m) for m in ctrl.choices(sorted(k))}
             assert got == {m for m, _ in allowed[k]}
-    if r.almost_sure:
-        fails = check_almost_sure_controller(
-            g, lambda k: [ref_move(m) for m in ctrl.choices(sorted(k))]
-        )
-        assert fails is None, fails
+    # With sensing as observation (the default): the same verdict, and a controller that
+    # reads until its knowledge is closed, then plays the refined game's Allow.
+    reduced = ss.solve_exact(game, sensing=sensing, objective="almost-sure")
+    assert reduced.complete and reduced.almost_sure is expected
+    for res in (r, reduced):
+        c = res.almost_sure_controller
+        if res.almost_sure:
+            fails = check_almost_sure_controller(
+                g, lambda k, c=c: [ref_move(m) for m in c.choices(sorted(k))]
+            )
+            assert fails is None, (res.sensing_reduced, fails)
 
 
 @settings(max_examples=200)
@@ -248,10 +260,25 @@ def test_wumpus_needs_sensing(wumpus):
     assert run["stopped"] is None and run["steps"] == 300 and run["f_visits"] > 0
 
 
+def test_wumpus_almost_sure_with_sensing_as_observation(wumpus):
+    r = ss.solve_exact(wumpus, sensing=True, objective="almost-sure")
+    assert r.complete and r.sensing_reduced and r.almost_sure is True
+    # The smell sensors locate the Wumpus: the refined game is the complete-information
+    # product, one knowledge set per state.
+    assert r.knowledge_sets <= wumpus.num_states
+    # Uniform play over Allow is a slow random walk towards F, but never stuck.
+    run = ss.simulate_exact(wumpus, r, steps=5000, seed=0)
+    assert run["stopped"] is None and run["f_visits"] > 0 and run["sensing_actions"] > 0
+    assert run["max_knowledge"] > 1  # it reads only where the Wumpus is not located yet
+    assert ss.simulate_exact(wumpus, r, steps=5000, seed=0) == run
+
+
 def test_budgets_make_results_incomplete(wumpus):
     r = ss.solve_exact(wumpus, sensing=True, objective="sure", mode="explicit", max_sets=50)
     assert not r.complete and r.sure is None and "50 knowledge sets" in str(r.stopped)
-    r = ss.solve_exact(wumpus, sensing=True, objective="sure", max_antichain=3)
+    r = ss.solve_exact(
+        wumpus, sensing=True, objective="sure", max_antichain=3, sensing_reduction=False
+    )
     assert not r.complete and r.sure is None
     calls = []
 
@@ -259,7 +286,9 @@ def test_budgets_make_results_incomplete(wumpus):
         calls.append(phase)
         return False
 
-    r = ss.solve_exact(wumpus, sensing=True, objective="almost-sure", progress=stop)
+    r = ss.solve_exact(
+        wumpus, sensing=True, objective="almost-sure", progress=stop, sensing_reduction=False
+    )
     assert not r.complete and r.almost_sure is None and calls
     assert r.stopped == "stopped by the caller"
 

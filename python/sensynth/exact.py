@@ -17,6 +17,12 @@ objective is that the *true* play visits F infinitely often (F need not be obser
 - **almost-sure** winning with randomised observation-based strategies: the belief-support
   fixpoint of the same paper on the reachable knowledge sets.
 
+With sensing, both are solved by default on the game in which every informative sensor is
+read before each physical action (sensing as observation: same verdicts, since sensing is
+free and a system that knows more can simulate one that knows less; far fewer knowledge
+sets), where sensor availability is constant on the refined observations
+(``sensing_reduction``; the result's ``sensing_reduced`` says whether it applied).
+
 Each comes with a finite controller (:class:`ExactController`); :func:`simulate_exact`
 runs one against the uniform environment. See docs/exact.md for the algorithms and proofs.
 """
@@ -77,6 +83,12 @@ class ExactController:
         """May the controller sense?"""
         return self.core.sensing
 
+    @property
+    def sensing_reduced(self) -> bool:
+        """Was it solved with sensing as observation? Its choices at a knowledge set that a
+        sensor still splits are then the sensors splitting it most evenly."""
+        return self.core.sensing_reduced
+
     def _move(self, kind: str, i: int) -> ExactMove:
         names = self.game.sensor_names if kind == "sense" else self.game.sys_actions
         return ExactMove(kind, names[i], i)
@@ -124,6 +136,7 @@ class ExactResult:
     time_s: float
     stopped: str | None
     almost_sure_implied: bool
+    sensing_reduced: bool
     sure_controller: ExactController | None
     almost_sure_controller: ExactController | None
 
@@ -150,15 +163,19 @@ def solve_exact(
     max_antichain: int = DEFAULT_MAX_ANTICHAIN,
     time_limit: float | None = None,
     progress: ProgressCallback | None = None,
+    sensing_reduction: bool = True,
 ) -> ExactResult:
     """Decide sure and/or almost-sure winning under partial observation (see module docs).
 
     Past a budget the result has ``complete=False`` and the unfinished verdicts are None.
     With ``objective="both"`` a sure win also answers almost-sure (``almost_sure_implied``).
+    ``sensing_reduction=False`` keeps sensing as moves of the knowledge game (the unreduced
+    construction, for comparison).
     """
     expect(game, Game, "solve_exact()", "game")
-    if not isinstance(sensing, (bool, np.bool_)):
-        raise InvalidArgumentError(f"solve_exact(): sensing: expected a bool, got {sensing!r}")
+    for name, flag in (("sensing", sensing), ("sensing_reduction", sensing_reduction)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise InvalidArgumentError(f"solve_exact(): {name}: expected a bool, got {flag!r}")
     if objective not in OBJECTIVES:
         raise InvalidArgumentError(
             f"solve_exact(): objective {objective!r} is not one of {', '.join(OBJECTIVES)}"
@@ -187,6 +204,7 @@ def solve_exact(
         max_antichain,
         None if time_limit is None else float(time_limit),
         progress,
+        bool(sensing_reduction),
     )
     sc, ac = r.sure_controller, r.almost_sure_controller
     return ExactResult(
@@ -201,6 +219,7 @@ def solve_exact(
         time_s=float(r.time_s),
         stopped=r.stopped,
         almost_sure_implied=bool(r.almost_sure_implied),
+        sensing_reduced=bool(r.sensing_reduced),
         sure_controller=None if sc is None else ExactController(game, sc),
         almost_sure_controller=None if ac is None else ExactController(game, ac),
     )

@@ -84,6 +84,16 @@ impl ExactController {
         self.sensing_flag()
     }
 
+    /// Was sensing reduced to observation (the controller reads the sensors that split its
+    /// knowledge set until it is closed, then acts)?
+    #[getter]
+    fn sensing_reduced(&self) -> bool {
+        match &self.inner {
+            Inner::Sure(c) => c.sensing_reduced(),
+            Inner::AlmostSure(c) => c.sensing_reduced(),
+        }
+    }
+
     /// The game the controller plays.
     #[getter]
     fn game(&self) -> Game {
@@ -173,7 +183,11 @@ impl ExactController {
                 format!("step(): result {r} out of range"),
             )
         })?;
-        controller::step(g, self.sensing_flag(), &k, &o, mv, r).py()
+        match &self.inner {
+            Inner::Sure(c) => c.step(&k, &o, mv, r),
+            Inner::AlmostSure(c) => c.step(&k, &o, mv, r),
+        }
+        .py()
     }
 }
 
@@ -204,6 +218,11 @@ impl ExactResult {
     #[getter]
     fn sensing(&self) -> bool {
         self.inner.options.sensing
+    }
+    /// Was sensing reduced to observation (every informative sensor read before acting)?
+    #[getter]
+    fn sensing_reduced(&self) -> bool {
+        self.inner.sensing_reduced
     }
     /// Sure-winning computation mode.
     #[getter]
@@ -257,7 +276,7 @@ impl ExactResult {
 /// Solve a game exactly (GIL released; `progress(phase, sets, antichain, seconds)` is called
 /// about every 200 ms and may return False to stop).
 #[pyfunction]
-#[pyo3(signature = (game, sensing, objective, mode, max_sets, max_antichain, time_limit, progress = None))]
+#[pyo3(signature = (game, sensing, objective, mode, max_sets, max_antichain, time_limit, progress = None, reduce_sensing = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve_exact(
     py: Python<'_>,
@@ -269,6 +288,7 @@ pub fn solve_exact(
     max_antichain: &Bound<'_, PyAny>,
     time_limit: Option<f64>,
     progress: Option<Py<PyAny>>,
+    reduce_sensing: bool,
 ) -> PyResult<ExactResult> {
     let objective = Objective::parse(objective).py()?;
     let mode = Mode::parse(mode).py()?;
@@ -291,6 +311,7 @@ pub fn solve_exact(
         max_sets,
         max_antichain,
         time_limit,
+        reduce_sensing,
     };
     let g = game.inner.clone();
     let (result, raised) = py.detach(move || {

@@ -94,7 +94,7 @@ impl Classes {
         let csr = &g.graph.graph;
         let mut by_obs: rustc_hash::FxHashMap<u32, Vec<u32>> = Default::default();
         for q in 0..n as u32 {
-            by_obs.entry(g.graph.obs[q as usize]).or_default().push(q);
+            by_obs.entry(kg.obs[q as usize]).or_default().push(q);
         }
         let mut class_of = vec![u32::MAX; n];
         let mut local = vec![0u32; n];
@@ -114,13 +114,13 @@ impl Classes {
             queue.push_back(c);
         };
         for &q in &g.graph.initial {
-            add(g.graph.obs[q as usize], &mut members, &mut queue);
+            add(kg.obs[q as usize], &mut members, &mut queue);
         }
         while let Some(c) = queue.pop_front() {
             let qs = members[c].clone();
             for q in qs {
                 for e in csr.edges(q) {
-                    add(g.graph.obs[csr.dst(e) as usize], &mut members, &mut queue);
+                    add(kg.obs[csr.dst(e) as usize], &mut members, &mut queue);
                 }
             }
         }

@@ -17,6 +17,7 @@
 //! K' = o ∩ {T(q, σ) | q ∈ K, σ enabled at q}, O' likewise from B, minus F. Knowledge sets
 //! never mix owners (the turn is observable). A knowledge set holding a doomed state is lost.
 
+use super::refine::Refinement;
 use crate::game::{Game, Player};
 
 /// A move of the system in the knowledge game.
@@ -38,9 +39,31 @@ pub struct KnowledgeGame<'g> {
     pub game: &'g Game,
     /// May the system sense?
     pub sensing: bool,
+    /// The observation the system sees of each state: the game's, or its refinement by the
+    /// sensing closure ([`super::refine`]).
+    pub obs: &'g [u32],
 }
 
 impl<'g> KnowledgeGame<'g> {
+    /// The knowledge game of `game` under its own observations.
+    pub fn new(game: &'g Game, sensing: bool) -> KnowledgeGame<'g> {
+        KnowledgeGame {
+            game,
+            sensing,
+            obs: &game.graph.obs,
+        }
+    }
+
+    /// The knowledge game of `game` when every informative sensor is read before each
+    /// physical action: observations refined by `refined`, no sensing moves.
+    pub fn refined(game: &'g Game, refined: &'g Refinement) -> KnowledgeGame<'g> {
+        KnowledgeGame {
+            game,
+            sensing: false,
+            obs: &refined.obs,
+        }
+    }
+
     /// Who moves at knowledge set `k` (non-empty).
     pub fn owner(&self, k: &[u32]) -> Player {
         self.game.owner(k[0])
@@ -110,7 +133,7 @@ impl<'g> KnowledgeGame<'g> {
             }
             _ => {
                 let csr = &g.graph.graph;
-                let obs = &g.graph.obs;
+                let obs = self.obs;
                 // (observation, target, owes) for every successor; the base is a subset of
                 // K, so membership is a merge over the two sorted lists.
                 let mut succ: Vec<(u32, u32, bool)> = Vec::with_capacity(k.len() * 2);
@@ -167,7 +190,7 @@ impl<'g> KnowledgeGame<'g> {
             .graph
             .initial
             .iter()
-            .map(|&q| (g.graph.obs[q as usize], q))
+            .map(|&q| (self.obs[q as usize], q))
             .collect();
         init.sort_unstable();
         let mut out: Vec<Outcome> = Vec::new();

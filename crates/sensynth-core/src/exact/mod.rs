@@ -22,6 +22,7 @@ pub mod antichain;
 pub mod controller;
 pub mod explicit;
 pub mod knowledge;
+pub mod refine;
 
 pub use controller::{AlmostSureController, SureController};
 pub use knowledge::{KnowledgeGame, Move};
@@ -115,6 +116,10 @@ pub struct Options {
     pub max_antichain: u64,
     /// Wall-clock budget.
     pub time_limit: Option<Duration>,
+    /// With sensing, solve the game in which every informative sensor is read before each
+    /// physical action (sensing as observation, [`refine`]) where sensor availability allows;
+    /// same verdicts, far fewer knowledge sets. False keeps sensing as moves.
+    pub reduce_sensing: bool,
 }
 
 /// Default budget on knowledge sets.
@@ -131,6 +136,7 @@ impl Default for Options {
             max_sets: DEFAULT_MAX_SETS,
             max_antichain: DEFAULT_MAX_ANTICHAIN,
             time_limit: None,
+            reduce_sensing: true,
         }
     }
 }
@@ -233,6 +239,8 @@ pub struct Exact {
     pub almost_sure: Option<bool>,
     /// Was `almost_sure` inferred from a sure win rather than computed?
     pub almost_sure_implied: bool,
+    /// Was sensing reduced to observation ([`refine`])?
+    pub sensing_reduced: bool,
     /// Knowledge sets explored (explicit: (K, O) nodes and knowledge sets; antichain:
     /// antichain elements created).
     pub knowledge_sets: u64,
@@ -260,9 +268,14 @@ pub fn solve_exact<'a>(
         return Err(Error::invalid("solve_exact(): time_limit must be positive"));
     }
     let mut budget = Budget::new(opts, progress);
-    let kg = KnowledgeGame {
-        game,
-        sensing: opts.sensing,
+    let refinement = if opts.sensing && opts.reduce_sensing {
+        refine::sensing_refinement(game).map(Arc::new)
+    } else {
+        None
+    };
+    let kg = match &refinement {
+        Some(r) => KnowledgeGame::refined(game, r),
+        None => KnowledgeGame::new(game, opts.sensing),
     };
     let mut sure = None;
     let mut sure_controller = None;
@@ -276,7 +289,7 @@ pub fn solve_exact<'a>(
             }
         };
         if let Some(oracle) = oracle {
-            let c = SureController::new(game.clone(), opts.sensing, oracle);
+            let c = SureController::new(game.clone(), opts.sensing, refinement.clone(), oracle);
             sure = Some(c.initial_winning());
             sure_controller = Some(c);
         }
@@ -291,7 +304,12 @@ pub fn solve_exact<'a>(
         almost_sure = Some(true);
     } else if opts.objective.almost_sure() && budget.stopped.is_none() {
         if let Some(sol) = almost::solve(kg, &mut budget) {
-            let c = AlmostSureController::new(game.clone(), opts.sensing, Arc::new(sol));
+            let c = AlmostSureController::new(
+                game.clone(),
+                opts.sensing,
+                refinement.clone(),
+                Arc::new(sol),
+            );
             almost_sure = Some(c.initial_winning());
             almost_sure_controller = Some(c);
         }
@@ -301,6 +319,7 @@ pub fn solve_exact<'a>(
         sure,
         almost_sure,
         almost_sure_implied: implied,
+        sensing_reduced: refinement.is_some(),
         knowledge_sets: budget.sets,
         antichain_max: budget.antichain,
         complete: budget.stopped.is_none(),
