@@ -362,6 +362,22 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<Antichain
     let moves = choices(&kg, &cl);
     let nc = cl.members.len();
     let g = kg.game;
+    // users[d]: the classes whose moves read Y on class d (a post into d, or a sensing
+    // answer of d itself); a round recomputes only the users of the classes that changed.
+    let mut users: Vec<Vec<usize>> = vec![Vec::new(); nc];
+    for (c, mv) in moves.iter().enumerate() {
+        for ch in mv {
+            for conj in &ch.conjuncts {
+                let d = match conj {
+                    Conjunct::Post { target, .. } => *target,
+                    Conjunct::Answer { .. } => c,
+                };
+                if users[d].last() != Some(&c) {
+                    users[d].push(c);
+                }
+            }
+        }
+    }
     let mut z: Vec<Vec<Vec<u64>>> = (0..nc)
         .map(|c| {
             let keep: Vec<u32> = cl.members[c]
@@ -391,6 +407,7 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<Antichain
             .collect();
         let y0: Vec<Vec<Elem>> = y0.into_iter().map(canonical).collect();
         let mut layers = vec![y0.clone()];
+        let mut dirty = vec![true; nc];
         loop {
             let y = &layers[layers.len() - 1];
             let mut next = y0.clone();
@@ -398,6 +415,11 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<Antichain
             let mut largest = 0u64;
             for c in 0..nc {
                 if z[c].is_empty() {
+                    continue;
+                }
+                if !dirty[c] {
+                    // CPre is monotone and its inputs for c did not change: same result.
+                    next[c] = y[c].clone();
                     continue;
                 }
                 let w = cl.words[c];
@@ -444,6 +466,12 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<Antichain
             let next: Vec<Vec<Elem>> = next.into_iter().map(canonical).collect();
             if next == *y {
                 break;
+            }
+            dirty.fill(false);
+            for d in (0..nc).filter(|&d| next[d] != y[d]) {
+                for &c in &users[d] {
+                    dirty[c] = true;
+                }
             }
             layers.push(next);
         }
