@@ -43,9 +43,23 @@ def row(cells: list[Any]) -> str:
     return "| " + " | ".join(fmt(c) for c in cells) + " |"
 
 
-def wumpus(size: int, limit: float) -> tuple[list[str], dict[str, Any]]:
+SENSING = {
+    "as observation": {"sensing": True},
+    "as moves": {"sensing": True, "sensing_reduction": False},
+    "none": {"sensing": False},
+}
+COMPUTATIONS = {
+    "sure, antichains": {"objective": "sure", "mode": "antichain"},
+    "sure, explicit": {"objective": "sure", "mode": "explicit"},
+    "almost sure": {"objective": "almost-sure"},
+}
+
+
+def wumpus(
+    size: int, wumpuses: int, limit: float, moves: bool
+) -> tuple[list[str], dict[Any, Any]]:
     t0 = time.perf_counter()
-    game = Scenario.default(size).game()
+    game = Scenario.default(size, wumpuses=wumpuses).game()
     t1 = time.perf_counter()
     sol = ss.solve(game)
     t2 = time.perf_counter()
@@ -54,7 +68,8 @@ def wumpus(size: int, limit: float) -> tuple[list[str], dict[str, Any]]:
     blind = game.with_sensors([])
     ver_blind = ss.verify(blind, sol)
     lines = [
-        f"**{size}×{size}** ({game.num_states:,} product states, "
+        f"**{size}×{size}, {wumpuses} Wumpus{'es' if wumpuses > 1 else ''}** "
+        f"({game.num_states:,} product states, "
         f"{len(np.unique(game.obs)):,} observations). Paper's pipeline: product "
         f"{t1 - t0:.3f} s, solve {t2 - t1:.3f} s, verify {t3 - t2:.3f} s "
         f"({ver.configurations:,} configurations); composite controller dead-end free: "
@@ -65,14 +80,12 @@ def wumpus(size: int, limit: float) -> tuple[list[str], dict[str, Any]]:
         "| sensing | computation | verdict | knowledge sets | largest antichain | complete | time (s) |",
         "|---|---|---|---|---|---|---|",
     ]
-    found: dict[str, Any] = {"game": game, "sol": sol}
-    for sensing in (True, False):
-        for label, kw in (
-            ("sure, antichains", {"objective": "sure", "mode": "antichain"}),
-            ("sure, explicit", {"objective": "sure", "mode": "explicit"}),
-            ("almost sure", {"objective": "almost-sure"}),
-        ):
-            r = ss.solve_exact(game, sensing=sensing, time_limit=limit, **kw)
+    found: dict[Any, Any] = {"game": game, "sol": sol}
+    for sensing, skw in SENSING.items():
+        if sensing == "as moves" and not moves:
+            continue
+        for label, kw in COMPUTATIONS.items():
+            r = ss.solve_exact(game, time_limit=limit, **skw, **kw)
             verdict = r.sure if kw["objective"] == "sure" else r.almost_sure
             lines.append(
                 row(
@@ -91,34 +104,126 @@ def wumpus(size: int, limit: float) -> tuple[list[str], dict[str, Any]]:
     return lines, found
 
 
-def simulation(found: dict[str, Any]) -> list[str]:
+def simulation(found: dict[Any, Any]) -> list[str]:
     game, sol = found["game"], found["sol"]
-    exact = found[(True, "sure, antichains")]
     lines = [
         f"{len(SEEDS)} seeds of {STEPS:,} steps against the uniform Wumpus, per 1000 steps "
-        "(the exact controller picks uniformly among its winning moves):",
+        "(an exact controller picks uniformly among its winning moves; with sensing as "
+        "observation it reads the sensors splitting its knowledge most evenly until no "
+        "sensor splits it):",
         "",
         "| controller | sensing | physical | F visits | largest belief | stopped |",
         "|---|---|---|---|---|---|",
     ]
-    if exact.sure_controller is None or not exact.sure:
-        return [*lines, "| exact | — | — | — | — | not sure winning |"]
-    ex = [ss.simulate_exact(game, exact, steps=STEPS, seed=s) for s in SEEDS]
+    runs: list[tuple[str, list[dict[str, Any]], str]] = []
+    for name, key, which in (
+        ("exact sure, sensing as observation", ("as observation", "sure, antichains"), "sure"),
+        ("exact sure, sensing as moves", ("as moves", "sure, antichains"), "sure"),
+        ("exact almost sure, sensing as observation", ("as observation", "almost sure"), "as"),
+    ):
+        r = found.get(key)
+        ctrl = None
+        if r is not None:
+            ctrl = r.sure_controller if which == "sure" and r.sure else None
+            ctrl = r.almost_sure_controller if which == "as" and r.almost_sure else ctrl
+        if ctrl is None:
+            lines.append(f"| {name} | — | — | — | — | not winning or not computed |")
+            continue
+        ex = [ss.simulate_exact(game, ctrl, steps=STEPS, seed=s) for s in SEEDS]
+        runs.append((name, ex, "max_knowledge"))
     co = [ss.simulate(game, sol, steps=STEPS, seed=s).summary() for s in SEEDS]
+    runs.append(("composite (the paper's)", co, "max_belief"))
     total = STEPS * len(SEEDS)
-    for name, runs, big in (("exact (sure)", ex, "max_knowledge"), ("composite", co, "max_belief")):
+    for name, rs, big in runs:
         lines.append(
             row(
                 [
                     name,
-                    1000 * sum(r["sensing_actions"] for r in runs) / total,
-                    1000 * sum(r["physical_actions"] for r in runs) / total,
-                    1000 * sum(r["f_visits"] for r in runs) / total,
-                    max(r[big] for r in runs),
-                    sum(r["stopped"] is not None for r in runs),
+                    1000 * sum(r["sensing_actions"] for r in rs) / total,
+                    1000 * sum(r["physical_actions"] for r in rs) / total,
+                    1000 * sum(r["f_visits"] for r in rs) / total,
+                    max(r[big] for r in rs),
+                    sum(r["stopped"] is not None for r in rs),
                 ]
             )
         )
+    lines += [
+        "",
+        "The almost-sure controller plays uniformly over its allowed moves: a random walk that "
+        "reaches F with probability 1 but slowly; the sure controllers force progress by rank.",
+    ]
+    return lines
+
+
+SCALING_SIZES = (7, 9, 12, 16, 24, 32, 48)
+SCALING_LIMIT_S = 60.0
+SCALING_MEMORY = 8 << 30
+
+_CHILD = """
+import json, resource, sys, time
+resource.setrlimit(resource.RLIMIT_AS, ({mem}, {mem}))
+import sensynth as ss
+from sensynth.gridworld import Scenario
+game = Scenario.default({size}).game()
+r = ss.solve_exact(game, time_limit={limit}, max_sets=10**12, max_antichain=10**12, **{kw!r})
+print(json.dumps(dict(complete=r.complete, sure=r.sure, almost_sure=r.almost_sure,
+    sets=r.knowledge_sets, time_s=r.time_s, states=game.num_states,
+    rss=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)))
+"""
+
+
+def scaling() -> list[str]:
+    """The largest default Wumpus (one Wumpus on a ring) each computation decides within
+    the time and memory budgets, each run in its own process (peak RSS its own)."""
+    import json
+    import subprocess
+    import sys
+
+    lines = [
+        f"Each computation on `Scenario.default(N)` for N in {', '.join(map(str, SCALING_SIZES))}, "
+        f"in its own process with a {SCALING_LIMIT_S:.0f} s time limit and an address-space "
+        f"limit of {SCALING_MEMORY >> 30} GiB, no set budget; the largest N decided, and the "
+        "first N that was not:",
+        "",
+        "| sensing | computation | largest N decided | states | knowledge sets | time (s) "
+        "| peak RSS (MiB) | first N not decided |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for sensing, skw in SENSING.items():
+        for label, kw in COMPUTATIONS.items():
+            best, failed = None, None
+            for size in SCALING_SIZES:
+                code = _CHILD.format(
+                    mem=SCALING_MEMORY, size=size, limit=SCALING_LIMIT_S, kw={**skw, **kw}
+                )
+                p = subprocess.run(
+                    [sys.executable, "-c", code], capture_output=True, text=True, timeout=600
+                )
+                out = json.loads(p.stdout) if p.returncode == 0 and p.stdout.strip() else None
+                if out is None or not out["complete"]:
+                    why = "time" if out is not None else "memory or crash"
+                    failed = f"{size} ({why})"
+                    break
+                best = (size, out)
+                print(f"  scaling {sensing} {label} {size}: {out['time_s']:.2f} s", flush=True)
+            if best is None:
+                lines.append(row([sensing, label, None, None, None, None, None, failed]))
+                continue
+            size, out = best
+            lines.append(
+                row(
+                    [
+                        sensing,
+                        label,
+                        size,
+                        out["states"],
+                        out["sets"],
+                        out["time_s"],
+                        out["rss"] / 2**20,
+                        failed or f"none up to {SCALING_SIZES[-1]}",
+                    ]
+                )
+            )
     return lines
 
 
@@ -159,7 +264,7 @@ def random_games(count: int) -> list[str]:
     rng = np.random.default_rng(2024)
     verdicts: dict[tuple[bool, str], int] = {}
     times = {"antichain": 0.0, "explicit": 0.0, "almost-sure": 0.0, "paper": 0.0}
-    disagree = composite_ok = exact_as = 0
+    disagree = composite_ok = exact_as = reduction_disagree = reduced = 0
     for _ in range(count):
         game = random_game(rng)
         t = time.perf_counter()
@@ -174,6 +279,11 @@ def random_games(count: int) -> list[str]:
             times["explicit"] += e.time_s
             times["almost-sure"] += s.time_s
             disagree += a.sure != e.sure
+            if sensing:
+                ma = ss.solve_exact(game, objective="sure", sensing_reduction=False)
+                ms = ss.solve_exact(game, objective="almost-sure", sensing_reduction=False)
+                reduced += a.sensing_reduced
+                reduction_disagree += (ma.sure != a.sure) + (ms.almost_sure != s.almost_sure)
             key = (sensing, f"sure {fmt(a.sure)}, almost sure {fmt(s.almost_sure)}")
             verdicts[key] = verdicts.get(key, 0) + 1
             if sensing and ver is not None and ver.dead_end_free and ver.almost_sure:
@@ -191,6 +301,9 @@ def random_games(count: int) -> list[str]:
     lines += [
         "",
         f"Antichain and explicit sure verdicts disagree on {disagree} of {2 * count} solves. "
+        f"Sensing as observation applied on {reduced} of {count} games; its sure and "
+        f"almost-sure verdicts disagree with sensing as moves on {reduction_disagree} of "
+        f"{2 * count}. "
         f"Total time: antichains {times['antichain']:.3f} s, explicit {times['explicit']:.3f} s, "
         f"almost sure {times['almost-sure']:.3f} s; the paper's solve + verify "
         f"{times['paper']:.3f} s. The composite controller was verified dead-end free and "
@@ -202,18 +315,26 @@ def random_games(count: int) -> list[str]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--quick", action="store_true", help="7×7 only, fewer random games")
+    p.add_argument(
+        "--quick", action="store_true", help="7×7 only, fewer random games, no scaling runs"
+    )
     args = p.parse_args()
     out = ["", f"Generated by `bench/exact.py` on {time.strftime('%Y-%m-%d')}.", ""]
     claim: list[str] = []
-    for size, limit in ((7, 20.0),) if args.quick else ((7, 30.0), (9, 30.0)):
-        lines, found = wumpus(size, limit)
-        out += [f"### Wumpus {size}×{size}", "", *lines, ""]
-        if size == 7:
+    cases = ((7, 1, 20.0, True),)
+    if not args.quick:
+        cases += ((9, 1, 30.0, False), (16, 1, 30.0, False), (7, 2, 30.0, False), (7, 3, 30.0, False))
+    target: list[str] = []
+    for size, wumpuses, limit, moves in cases:
+        lines, found = wumpus(size, wumpuses, limit, moves)
+        name = f"{size}×{size}" + (f", {wumpuses} Wumpuses" if wumpuses > 1 else "")
+        out += [f"### Wumpus {name}", "", *lines, ""]
+        if (size, wumpuses) == (7, 1):
             out += ["#### Sensing in closed loop (7×7)", "", *simulation(found), ""]
-            sure_blind = found[(False, "sure, antichains")].sure
-            as_blind = found[(False, "almost sure")].almost_sure
-            sure_sense = found[(True, "sure, antichains")].sure
+            sure_blind = found[("none", "sure, antichains")].sure
+            as_blind = found[("none", "almost sure")].almost_sure
+            sure_sense = found[("as observation", "sure, antichains")].sure
+            as_sense = found[("as observation", "almost sure")].almost_sure
             holds = sure_blind is False and as_blind is False
             claim = [
                 "### The paper's claim",
@@ -222,12 +343,29 @@ def main() -> None:
                 "sensing, neither surely nor almost surely. On our default scenario "
                 f"(`Scenario.default(7)`) the exact solver finds: without sensing, sure "
                 f"winning {fmt(sure_blind)} and almost-sure winning {fmt(as_blind)}; with "
-                f"sensing, sure winning {fmt(sure_sense)}. The claim "
+                f"sensing, sure winning {fmt(sure_sense)} and almost-sure winning "
+                f"{fmt(as_sense)}. The claim "
                 + ("**holds**." if holds else "**does not hold** (or was not decided)."),
                 "",
             ]
-        print(f"wumpus {size} done", flush=True)
-    out += claim
+            a, e = found[("as moves", "sure, antichains")], found[("as moves", "sure, explicit")]
+            ratio = e.knowledge_sets / max(a.knowledge_sets, 1)
+            target = [
+                "### Antichains against explicit subset construction",
+                "",
+                "With sensing as moves on the 7×7 Wumpus the explicit (K, O) space exceeds "
+                f"10⁵ sets: the explicit mode explored {e.knowledge_sets:,} "
+                f"({'complete' if e.complete else 'incomplete: at least that many'}), the "
+                f"antichain mode {a.knowledge_sets:,} elements ({ratio:.0f}× fewer"
+                f"{'' if e.complete else ', at least'}). With sensing as observation the "
+                "knowledge sets are nearly singletons, the explicit space is at most the "
+                "product's states, and the explicit mode is the faster one.",
+                "",
+            ]
+        print(f"wumpus {name} done", flush=True)
+    out += claim + target
+    if not args.quick:
+        out += ["### The largest case each computation decides", "", *scaling(), ""]
     out += ["### Random games", "", *random_games(60 if args.quick else 200), ""]
     text = DOC.read_text()
     new = re.sub(

@@ -722,6 +722,7 @@ def _cmd_exact(args: argparse.Namespace) -> int:
         r = solve_exact(
             game,
             sensing=not args.no_sensing,
+            sensing_reduction=not args.sensing_as_moves,
             objective=args.objective,
             mode=args.mode,
             max_sets=args.max_sets,
@@ -738,7 +739,9 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     con = _console()
-    how = "with sensing" if r.sensing else "without sensing"
+    how = "without sensing"
+    if r.sensing:
+        how = "with sensing " + ("as observation" if r.sensing_reduced else "as moves")
     _say(con, f"exact partial-information solution of {args.model} ({how}, {r.mode})")
     t = Table(show_header=False)
     t.add_row("winning with complete information", _fmt(sol.initial_winning))
@@ -1026,6 +1029,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="a scenario (.toml) or a game or arena file (.json)",
     )
     x.add_argument("--no-sensing", action="store_true", help="the system may not sense")
+    x.add_argument(
+        "--sensing-as-moves",
+        action="store_true",
+        help="keep sensing as moves of the knowledge game instead of solving with every "
+        "informative sensor read before acting (same verdicts, far more knowledge sets)",
+    )
     x.add_argument(
         "--objective",
         choices=["sure", "almost-sure", "both"],

@@ -85,8 +85,11 @@ class ExactController:
 
     @property
     def sensing_reduced(self) -> bool:
-        """Was it solved with sensing as observation? Its choices at a knowledge set that a
-        sensor still splits are then the sensors splitting it most evenly."""
+        """Was it solved with sensing as observation?
+
+        Its choices at a knowledge set that a sensor still splits are then the sensors
+        splitting it most evenly.
+        """
         return self.core.sensing_reduced
 
     def _move(self, kind: str, i: int) -> ExactMove:
