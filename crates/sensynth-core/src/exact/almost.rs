@@ -17,7 +17,7 @@
 //! visited infinitely often almost surely. Conversely the knowledge sets reached with
 //! positive probability under any almost-sure winning strategy form a post-fixpoint, so the
 //! greatest fixpoint is exact (docs/exact.md). Exponential in the worst case (the reachable
-//! knowledge sets); each round is linear in the configuration graph.
+//! knowledge sets); each round is linear in the configuration graph (worklists with counters).
 
 use super::knowledge::{KnowledgeGame, Move};
 use super::Budget;
@@ -146,6 +146,7 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
     }
     let n = sets.len();
     let nconf = total as usize;
+    let owner: Vec<Player> = sets.iter().map(|k| kg.owner(k)).collect();
     // Configuration c belongs to set conf_set[c], state sets[..][c - offset].
     let mut conf_set = vec![0u32; nconf];
     for (s, k) in sets.iter().enumerate() {
@@ -153,38 +154,59 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
             conf_set[offset[s] as usize + p] = s as u32;
         }
     }
+    // users[o]: the (set, move) pairs with outcome o; preds[d]: the (configuration, move)
+    // pairs with successor d (once per occurrence).
+    let mut users: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
+    let mut preds: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nconf];
+    for (s, md) in moves.iter().enumerate() {
+        for (m, data) in md.iter().enumerate() {
+            for &o in &data.outcomes {
+                users[o as usize].push((s as u32, m as u32));
+            }
+            for (p, succ) in data.succ.iter().enumerate() {
+                for &d in succ {
+                    preds[d as usize].push((offset[s] + p as u32, m as u32));
+                }
+            }
+        }
+    }
     let mut alive: Vec<bool> = doomed.iter().map(|&d| !d).collect();
-    let mut allowed_idx: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut move_ok: Vec<Vec<bool>> = moves.iter().map(|md| vec![true; md.len()]).collect();
+    let mut ok_count: Vec<usize> = moves.iter().map(|md| md.len()).collect();
+    let mut dead: Vec<u32> = (0..n as u32).filter(|&s| !alive[s as usize]).collect();
+    // A system set without moves has Allow = ∅ from the start.
+    for s in 0..n {
+        if alive[s] && owner[s] == Player::System && ok_count[s] == 0 {
+            alive[s] = false;
+            dead.push(s as u32);
+        }
+    }
     loop {
         if !budget.tick("almost-sure winning: solving", 0, 0) {
             return None;
         }
-        // 1. Safety.
-        loop {
-            let mut changed = false;
-            for s in 0..n {
-                if !alive[s] {
+        // 1. Safety, by propagation from the sets just dropped: a move with a dead outcome
+        // leaves Allow; a system set with Allow = ∅ dies, an environment set with any.
+        while let Some(d) = dead.pop() {
+            for &(s, m) in &users[d as usize] {
+                let (s, m) = (s as usize, m as usize);
+                if !alive[s] || !move_ok[s][m] {
                     continue;
                 }
-                let ok: Vec<usize> = (0..moves[s].len())
-                    .filter(|&m| moves[s][m].outcomes.iter().all(|&o| alive[o as usize]))
-                    .collect();
-                let keep = match kg.owner(&sets[s]) {
-                    Player::System => !ok.is_empty(),
-                    Player::Environment => ok.len() == moves[s].len(),
-                };
-                allowed_idx[s] = ok;
-                if !keep {
+                move_ok[s][m] = false;
+                ok_count[s] -= 1;
+                if owner[s] == Player::Environment || ok_count[s] == 0 {
                     alive[s] = false;
-                    changed = true;
+                    dead.push(s as u32);
                 }
             }
-            if !changed {
-                break;
-            }
         }
-        // 2. Positive attractor on configurations, by rounds.
+        // 2. Positive attractor on configurations, by a worklist: a system configuration
+        // joins with one allowed move into X, an environment one when its last successor
+        // does (counted per occurrence).
         let mut in_x = vec![false; nconf];
+        let mut missing = vec![0u32; nconf];
+        let mut queue: Vec<u32> = Vec::new();
         for s in 0..n {
             if !alive[s] {
                 continue;
@@ -192,58 +214,59 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
             for (p, &q) in sets[s].iter().enumerate() {
                 let c = offset[s] as usize + p;
                 let env_stop = g.owner(q) == Player::Environment && g.graph.graph.degree(q) == 0;
-                in_x[c] = g.accepting.contains(q as usize) || env_stop;
+                if g.accepting.contains(q as usize) || env_stop {
+                    in_x[c] = true;
+                    queue.push(c as u32);
+                } else if owner[s] == Player::Environment {
+                    missing[c] = moves[s].first().map_or(0, |m| m.succ[p].len() as u32);
+                }
             }
         }
-        loop {
-            if !budget.tick("almost-sure winning: solving", 0, 0) {
+        let mut popped = 0u32;
+        while let Some(d) = queue.pop() {
+            popped = popped.wrapping_add(1);
+            if popped % 4096 == 0 && !budget.tick("almost-sure winning: solving", 0, 0) {
                 return None;
             }
-            let mut changed = false;
-            for c in 0..nconf {
+            for &(c, m) in &preds[d as usize] {
+                let (c, m) = (c as usize, m as usize);
                 let s = conf_set[c] as usize;
                 if in_x[c] || !alive[s] {
                     continue;
                 }
-                let p = c - offset[s] as usize;
-                let join = match kg.owner(&sets[s]) {
-                    Player::System => allowed_idx[s]
-                        .iter()
-                        .any(|&m| moves[s][m].succ[p].iter().any(|&d| in_x[d as usize])),
-                    Player::Environment => moves[s].first().is_some_and(|m| {
-                        !m.succ[p].is_empty() && m.succ[p].iter().all(|&d| in_x[d as usize])
-                    }),
+                let join = match owner[s] {
+                    Player::System => move_ok[s][m],
+                    Player::Environment => {
+                        missing[c] -= 1;
+                        missing[c] == 0
+                    }
                 };
                 if join {
                     in_x[c] = true;
-                    changed = true;
+                    queue.push(c as u32);
                 }
-            }
-            if !changed {
-                break;
             }
         }
         // 3. Drop the sets with a configuration outside X.
-        let mut dropped = false;
         for s in 0..n {
             if alive[s] {
                 let lo = offset[s] as usize;
                 if (lo..lo + sets[s].len()).any(|c| !in_x[c]) {
                     alive[s] = false;
-                    dropped = true;
+                    dead.push(s as u32);
                 }
             }
         }
-        if !dropped {
+        if dead.is_empty() {
             break;
         }
     }
     let allowed = (0..n)
         .map(|s| {
-            if alive[s] && kg.owner(&sets[s]) == Player::System {
-                allowed_idx[s]
-                    .iter()
-                    .filter_map(|&m| moves[s][m].mv)
+            if alive[s] && owner[s] == Player::System {
+                (0..moves[s].len())
+                    .filter(|&m| move_ok[s][m])
+                    .filter_map(|m| moves[s][m].mv)
                     .collect()
             } else {
                 Vec::new()
