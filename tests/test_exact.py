@@ -21,6 +21,7 @@ from exact_reference import (
     sure_winning,
 )
 from sensynth.cli import main
+from sensynth.gridworld import Scenario
 
 SYS_ACTIONS = ["a", "b", "c"]
 ENV_ACTIONS = ["x", "y", "z"]
@@ -244,8 +245,6 @@ def test_randomisation_beats_determinism():
 
 @pytest.fixture(scope="module")
 def wumpus() -> ss.Game:
-    from sensynth.gridworld import Scenario
-
     return Scenario.default(7).game()
 
 
@@ -271,6 +270,51 @@ def test_wumpus_almost_sure_with_sensing_as_observation(wumpus):
     assert run["stopped"] is None and run["f_visits"] > 0 and run["sensing_actions"] > 0
     assert run["max_knowledge"] > 1  # it reads only where the Wumpus is not located yet
     assert ss.simulate_exact(wumpus, r, steps=5000, seed=0) == run
+
+
+@settings(max_examples=150)
+@given(games(), st.booleans(), st.booleans())
+def test_verify_runs_exact_controllers_like_the_composite(g, sensing, reduction):
+    """``ss.verify(game, controller=...)`` explores the exact controller's closed loop: a
+    winning controller verifies dead-end free and almost sure, as the independent
+    reference's closed-loop checks say."""
+    game = to_game(g)
+    r = ss.solve_exact(game, sensing=sensing, objective="both", sensing_reduction=reduction)
+    for ctrl, kind in ((r.sure_controller, "exact-sure"), (r.almost_sure_controller, None)):
+        if ctrl is None:
+            continue
+        v = ss.verify(game, controller=ctrl)
+        assert v.mode == (kind or "exact-almost-sure") and v.complete
+        assert v == ctrl.verify()
+        winning = r.sure if kind else r.almost_sure
+        assert (not v.losing_initial) is bool(winning)
+        if winning:
+            assert v.dead_end_free and v.almost_sure is True
+        if ctrl.kind == "almost-sure" and r.almost_sure:
+            fails = check_almost_sure_controller(
+                g, lambda k, c=ctrl: [ref_move(m) for m in c.choices(sorted(k))]
+            )
+            assert fails is None
+
+
+def test_exact_and_composite_verified_and_simulated_on_the_same_terms(wumpus):
+    sol = ss.solve(wumpus)
+    composite = ss.verify(wumpus, sol)
+    r = ss.solve_exact(wumpus, objective="sure")
+    exact = ss.verify(wumpus, controller=r)
+    for v in (composite, exact):
+        assert v.complete and v.dead_end_free and v.almost_sure is True
+    assert exact.mode == "exact-sure" and composite.mode == "paper"
+    run = ss.simulate_exact(wumpus, r, steps=2000, seed=5)
+    assert run == ss.simulate_exact(wumpus, r, steps=2000, seed=5)
+    assert run != ss.simulate_exact(wumpus, r, steps=2000, seed=6)
+    summary = ss.simulate(wumpus, sol, steps=2000, seed=5).summary()
+    for key in ("sensing_actions", "physical_actions", "f_visits"):
+        assert key in summary and key in run
+    with pytest.raises(ss.InvalidArgumentError, match="not both"):
+        ss.verify(wumpus, sol, controller=r)
+    with pytest.raises(ss.InvalidArgumentError, match="another game"):
+        ss.verify(Scenario.default(8).game(), controller=r)
 
 
 def test_budgets_make_results_incomplete(wumpus):

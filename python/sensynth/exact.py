@@ -32,17 +32,22 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _core
 from .arguments import expect, natural
 from .errors import InvalidArgumentError
-from .game import Game, Player
+from .game import Game
+
+if TYPE_CHECKING:
+    from .verify import Verification
 
 #: Default budget on knowledge sets (explicit nodes, antichain elements).
 DEFAULT_MAX_SETS: int = _core.DEFAULT_MAX_SETS
+#: Default budget on closed-loop configurations of :meth:`ExactController.verify`.
+DEFAULT_MAX_CONFIGURATIONS: int = _core.DEFAULT_MAX_CONFIGURATIONS
 #: Default budget on the size of one antichain.
 DEFAULT_MAX_ANTICHAIN: int = _core.DEFAULT_MAX_ANTICHAIN
 OBJECTIVES = ("sure", "almost-sure", "both")
@@ -119,6 +124,12 @@ class ExactController:
         kind, i = (None, 0) if move is None else (move.kind, move.id)
         k, o = self.core.step(np.asarray(knowledge), np.asarray(obligation), kind, i, result)
         return list(k), list(o)
+
+    def verify(self, max_configurations: int = DEFAULT_MAX_CONFIGURATIONS) -> Verification:
+        """Verify this controller in closed loop: ``sensynth.verify(game, controller=self)``."""
+        from .verify import verify
+
+        return verify(self.game, controller=self, max_configurations=max_configurations)
 
     def __repr__(self) -> str:
         return f"ExactController({self.kind}, sensing={self.sensing})"
@@ -237,10 +248,11 @@ def simulate_exact(
 ) -> dict[str, Any]:
     """Run an exact controller against the uniform environment for ``steps`` steps.
 
-    A step is one sensing action, one physical action or one environment move, as in
-    :func:`sensynth.simulate`; the controller picks uniformly among its choices. Returns
-    totals and figures per 1000 steps comparable with ``simulate(...).summary()``
-    (``f_visits`` counts physical moves landing in F).
+    The run is simulated in the core; the same seed gives the same run. The initial state is
+    drawn uniformly among the initial states. A step is one sensing action, one physical
+    action or one environment move, as in :func:`sensynth.simulate`; the controller picks
+    uniformly among its choices. Returns totals and figures per 1000 steps comparable with
+    ``simulate(...).summary()`` (``f_visits`` counts moves landing in F).
     """
     expect(game, Game, "simulate_exact()", "game")
     ctrl = controller.controller if isinstance(controller, ExactResult) else controller
@@ -251,45 +263,14 @@ def simulate_exact(
         raise InvalidArgumentError("simulate_exact(): the controller belongs to another game")
     natural(steps, "simulate_exact()", "steps")
     natural(seed, "simulate_exact()", "seed")
-    rng = np.random.default_rng(seed)
-    obs, owner, acc, initial = game.obs, game.owner, game.accepting, game.initial
-    offsets = game.offsets
-    _, act, dst = game.edges()
-    q = int(initial[rng.integers(len(initial))])
-    k = [int(s) for s in initial if obs[s] == obs[q]]
-    o = [s for s in k if not acc[s]]
-    counts = {"sensing_actions": 0, "physical_actions": 0, "environment_moves": 0, "f_visits": 0}
-    max_k, stopped = len(k), None
-    for _ in range(steps):
-        lo, hi = int(offsets[q]), int(offsets[q + 1])
-        if owner[q] == Player.ENVIRONMENT:
-            if hi == lo:
-                stopped = "the environment has no move"
-                break
-            e = int(rng.integers(lo, hi))
-            q = int(dst[e])
-            k, o = ctrl.step(k, o, None, int(obs[q]))
-            counts["environment_moves"] += 1
-            counts["f_visits"] += int(acc[q])
-        else:
-            choices = ctrl.choices(k, o if ctrl.kind == "sure" else None)
-            if not choices:
-                stopped = "the controller has no winning move"
-                break
-            m = choices[int(rng.integers(len(choices)))]
-            if m.kind == "sense":
-                answer = int(game.sensor_truth(m.name)[q])
-                k, o = ctrl.step(k, o, m, answer)
-                counts["sensing_actions"] += 1
-            else:
-                e = lo + int(np.flatnonzero(act[lo:hi] == m.id)[0])
-                q = int(dst[e])
-                k, o = ctrl.step(k, o, m, int(obs[q]))
-                counts["physical_actions"] += 1
-                counts["f_visits"] += int(acc[q])
-        max_k = max(max_k, len(k))
-    done = sum(counts[c] for c in ("sensing_actions", "physical_actions", "environment_moves"))
+    run = ctrl.core.simulate(steps, seed)
+    counts = {
+        key: int(run[key])
+        for key in ("sensing_actions", "physical_actions", "environment_moves", "f_visits")
+    }
+    done = int(run["steps"])
     per = {f"{key}_per_1000": 1000 * v / done if done else 0.0 for key, v in counts.items()}
+    max_k, stopped = int(run["max_knowledge"]), run["stopped"]
     return {"steps": done, **counts, **per, "max_knowledge": max_k, "stopped": stopped}
 
 

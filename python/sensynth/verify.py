@@ -93,15 +93,40 @@ def verify(
     mode: str = "paper",
     sensing_budget: int = DEFAULT_SENSING_BUDGET,
     max_configurations: int = DEFAULT_MAX_CONFIGURATIONS,
+    controller: Any = None,
 ) -> Verification:
     """Verify the composite controller with progress mode ``mode`` (exact, not sampled).
 
+    With ``controller`` (an :class:`~sensynth.exact.ExactController`, or the
+    :class:`~sensynth.exact.ExactResult` holding one) the exact controller is verified
+    instead, on the same terms: it randomises uniformly over its choices, its dead ends are
+    configurations where it has none, and ``mode`` is ``exact-sure`` or ``exact-almost-sure``.
     Past ``max_configurations`` the result has ``complete=False`` and ``almost_sure=None``.
     """
     expect(game, Game, "verify()", "game")
+    if controller is not None:
+        from .exact import ExactController, ExactResult
+
+        ctrl = controller.controller if isinstance(controller, ExactResult) else controller
+        if ctrl is None:
+            raise InvalidArgumentError("verify(): controller: the result holds no controller")
+        expect(ctrl, ExactController, "verify()", "controller")
+        if not ctrl.game.core.same_play(game.core):
+            raise InvalidArgumentError("verify(): the controller belongs to another game")
+        if solution is not None:
+            raise InvalidArgumentError(
+                "verify(): give a solution (the composite controller) or an exact controller, "
+                "not both"
+            )
+        return _verification(game, ctrl.core.verify(max_configurations))
     given = solution if solution is not None else solve(game)
     sol = expect(given, Solution, "verify()", "solution")
-    raw = _core.verify(game.core, sol.core, mode, sensing_budget, max_configurations)
+    return _verification(
+        game, _core.verify(game.core, sol.core, mode, sensing_budget, max_configurations)
+    )
+
+
+def _verification(game: Game, raw: dict[str, Any]) -> Verification:
     return Verification(
         mode=raw["mode"],
         configurations=int(raw["configurations"]),

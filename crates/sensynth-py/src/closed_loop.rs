@@ -42,12 +42,20 @@ pub fn verify<'py>(
     let v = py
         .detach(move || closed_loop::verify(&sol, mode, budget, max))
         .py()?;
+    verification_dict(py, &v)
+}
+
+/// A verdict as the dict `sensynth.verify` reads.
+pub(crate) fn verification_dict<'py>(
+    py: Python<'py>,
+    v: &closed_loop::Verification,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("mode", v.mode.name())?;
+    d.set_item("mode", &v.mode)?;
     d.set_item("configurations", v.configurations)?;
     d.set_item("beliefs", v.beliefs)?;
     d.set_item("complete", v.complete)?;
-    d.set_item("losing_initial", v.losing_initial)?;
+    d.set_item("losing_initial", v.losing_initial.clone())?;
     d.set_item("dead_end_free", v.dead_end_free)?;
     d.set_item("dead_ends", v.dead_ends)?;
     d.set_item("almost_sure", v.almost_sure)?;
@@ -58,7 +66,7 @@ pub fn verify<'py>(
     for (key, p) in paths {
         d.set_item(key, p.as_ref().map(|p| path_dict(py, p)).transpose()?)?;
     }
-    d.set_item("loop_configurations", v.loop_configurations)?;
+    d.set_item("loop_configurations", v.loop_configurations.clone())?;
     Ok(d)
 }
 

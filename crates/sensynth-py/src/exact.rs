@@ -4,7 +4,8 @@ use crate::arrays::{arg_ids, natural};
 use crate::errors::{error_of_class, IntoPy};
 use crate::game::Game;
 use pyo3::prelude::*;
-use sensynth_core::exact::{self, controller, Mode, Move, Objective, Options, Progress};
+use pyo3::types::PyDict;
+use sensynth_core::exact::{self, controller, verify, Mode, Move, Objective, Options, Progress};
 use std::time::Duration;
 
 /// A move as (kind, id): kind `"sense"` (sensor index) or `"act"` (system action id).
@@ -43,6 +44,13 @@ fn ids(game: &sensynth_core::game::Game, obj: &Bound<'_, PyAny>, what: &str) -> 
 enum Inner {
     Sure(exact::SureController),
     AlmostSure(exact::AlmostSureController),
+}
+
+fn strategy(inner: &Inner) -> verify::ExactStrategy<'_> {
+    match inner {
+        Inner::Sure(c) => verify::ExactStrategy::Sure(c),
+        Inner::AlmostSure(c) => verify::ExactStrategy::AlmostSure(c),
+    }
 }
 
 /// An exact winning strategy as a finite controller (core object; see `sensynth.exact`).
@@ -154,6 +162,46 @@ impl ExactController {
             Inner::Sure(c) => c.rank(&k, &o).is_some(),
             Inner::AlmostSure(c) => c.is_winning(&k),
         })
+    }
+
+    /// Verify the controller in closed loop (at most `max_configurations`); a dict as
+    /// `sensynth.verify` reads (GIL released).
+    fn verify<'py>(
+        &self,
+        py: Python<'py>,
+        max_configurations: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let max = natural(max_configurations, "verify(): max_configurations")?;
+        let inner = self.inner.clone();
+        let v = py
+            .detach(move || verify::verify_exact(strategy(&inner), max))
+            .py()?;
+        crate::closed_loop::verification_dict(py, &v)
+    }
+
+    /// Run the controller `steps` steps against the uniform environment from `seed`; the
+    /// totals as a dict (GIL released).
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        steps: &Bound<'py, PyAny>,
+        seed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let steps = natural(steps, "simulate_exact(): steps")?;
+        let seed = natural(seed, "simulate_exact(): seed")?;
+        let inner = self.inner.clone();
+        let r = py
+            .detach(move || verify::simulate_exact(strategy(&inner), steps, seed))
+            .py()?;
+        let d = PyDict::new(py);
+        d.set_item("steps", r.steps)?;
+        d.set_item("sensing_actions", r.sensing_actions)?;
+        d.set_item("physical_actions", r.physical_actions)?;
+        d.set_item("environment_moves", r.environment_moves)?;
+        d.set_item("f_visits", r.f_visits)?;
+        d.set_item("max_knowledge", r.max_knowledge)?;
+        d.set_item("stopped", r.stopped)?;
+        Ok(d)
     }
 
     /// The memory after a move (`kind` `"sense"`/`"act"`, or None for an environment move)

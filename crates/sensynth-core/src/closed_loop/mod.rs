@@ -69,8 +69,9 @@ pub struct Path {
 /// The verdict of [`verify`].
 #[derive(Clone, Debug)]
 pub struct Verification {
-    /// Progress mode verified.
-    pub mode: ProgressMode,
+    /// The strategy verified: the composite controller's progress mode (`paper`, `rank`,
+    /// ...) or an exact controller (`exact-sure`, `exact-almost-sure`).
+    pub mode: String,
     /// Configurations explored.
     pub configurations: u64,
     /// Distinct beliefs met.
@@ -138,7 +139,7 @@ fn verdict(cl: &ClosedLoop, sol: &Solution, mode: ProgressMode) -> Verification 
         }
     };
     Verification {
-        mode,
+        mode: mode.name().to_string(),
         configurations: cl.len() as u64,
         beliefs: cl.beliefs.len() as u64,
         complete: cl.complete,

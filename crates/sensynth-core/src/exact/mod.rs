@@ -23,6 +23,7 @@ pub mod controller;
 pub mod explicit;
 pub mod knowledge;
 pub mod refine;
+pub mod verify;
 
 pub use controller::{AlmostSureController, SureController};
 pub use knowledge::{KnowledgeGame, Move};
