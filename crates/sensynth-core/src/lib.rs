@@ -16,6 +16,7 @@ pub mod error;
 pub mod exact;
 pub mod game;
 pub mod io;
+pub mod noisy;
 pub mod parallel;
 pub mod planner;
 pub mod product;

@@ -5,13 +5,21 @@
 //! and takes one: the sensing action, or an action drawn uniformly from the progress support
 //! or (at a dead end, recorded with the belief) from allow(B). With allow(B) empty it stops
 //! with [`Error::DeadEnd`]. Every random choice draws from one seeded ChaCha8 stream.
+//!
+//! On a game with a noisy or delayed sensor the planner also keeps a posterior over its
+//! belief and decides by the risk-bounded rule of [`crate::noisy`]: act with f_P on the
+//! credible set C_δ, else sense with f_S(C_δ) within a reading budget, else the documented
+//! fallback; every physical decision adds its risk to a [`RiskLedger`]. On a game whose
+//! sensors are all perfect and instantaneous none of this runs: the decisions, and the
+//! random draws, are the composite strategy's.
 
 use crate::belief::Belief;
 use crate::composite::{Choice, Controller, DeadEndReason};
 use crate::error::{Error, Result};
-use crate::game::Game;
+use crate::game::{Game, Player};
+use crate::noisy::{History, NoiseOptions, Posterior};
 use crate::progress::ProgressMode;
-use crate::sensing::SensingStrategy;
+use crate::sensing::{SensingAnswer, SensingStrategy};
 use crate::solve::Solution;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -47,12 +55,51 @@ pub struct DeadEnd {
     pub reason: DeadEndReason,
 }
 
+/// The risk taken by the noisy decision rule so far (see [`crate::noisy`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RiskLedger {
+    /// Physical decisions.
+    pub decisions: u64,
+    /// Σ of the bound of each decision: δ when acting on C_δ (or waiting on it), the weight
+    /// left outside the set acted on at a fallback.
+    pub risk_bound: f64,
+    /// Σ of the posterior weight left outside the set acted on (≤ `risk_bound`).
+    pub risk_spent: f64,
+    /// Decisions taken by the fallback (reading budget spent, or f_S undefined on C_δ).
+    pub fallbacks: u64,
+    /// Decisions that waited (an action of allow(C_δ)) for a late answer.
+    pub waits: u64,
+    /// Readings asked for.
+    pub readings: u64,
+}
+
+/// How a noisy decision was reached.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum NoisyKind {
+    Credible,
+    Wait,
+    Fallback,
+}
+
+/// The state of the noisy rule.
+#[derive(Clone, Debug)]
+struct Noisy {
+    opts: NoiseOptions,
+    history: Option<History>,
+    /// Readings since the last physical step.
+    readings: u32,
+    /// Late answers awaited: (sensor, physical step of the query).
+    pending: Vec<(u32, u64)>,
+    ledger: RiskLedger,
+}
+
 /// The online planner over a solved game.
 #[derive(Clone, Debug)]
 pub struct Planner {
     controller: Controller,
     rng: ChaCha8Rng,
     belief: Option<Belief>,
+    noisy: Option<Noisy>,
     /// Dead ends met so far.
     pub dead_ends: Vec<DeadEnd>,
 }
@@ -66,11 +113,90 @@ impl Planner {
 
     /// A planner sampling `controller`.
     pub fn with_controller(controller: Controller, seed: u64) -> Planner {
+        let noisy = (!controller.game().sensors.is_exact()).then(|| Noisy {
+            opts: NoiseOptions::default(),
+            history: None,
+            readings: 0,
+            pending: Vec::new(),
+            ledger: RiskLedger::default(),
+        });
         Planner {
             controller,
             rng: ChaCha8Rng::seed_from_u64(seed),
             belief: None,
+            noisy,
             dead_ends: Vec::new(),
+        }
+    }
+
+    /// Set the options of the noisy rule (validated against the game); a run in progress
+    /// must be reset. On a game whose sensors are all perfect and instantaneous they are
+    /// checked and have no effect unless `force` is set: the support is then certain and the
+    /// planner takes no risk.
+    pub fn set_noise(&mut self, opts: NoiseOptions) -> Result<()> {
+        opts.check(self.game())?;
+        if self.noisy.is_none() && opts.force {
+            self.noisy = Some(Noisy {
+                opts: opts.clone(),
+                history: None,
+                readings: 0,
+                pending: Vec::new(),
+                ledger: RiskLedger::default(),
+            });
+        }
+        if let Some(n) = &mut self.noisy {
+            if !opts.force && self.controller.game().sensors.is_exact() {
+                self.noisy = None;
+            } else {
+                n.opts = opts;
+                n.history = None;
+            }
+            self.belief = None;
+        }
+        Ok(())
+    }
+
+    /// Does the planner run the noisy rule (the game has a noisy or delayed sensor)?
+    pub fn is_noisy(&self) -> bool {
+        self.noisy.is_some()
+    }
+
+    /// The options of the noisy rule (`None` on an exact game).
+    pub fn noise(&self) -> Option<&NoiseOptions> {
+        self.noisy.as_ref().map(|n| &n.opts)
+    }
+
+    /// The risk taken so far by the noisy rule (`None` on an exact game).
+    pub fn ledger(&self) -> Option<&RiskLedger> {
+        self.noisy.as_ref().map(|n| &n.ledger)
+    }
+
+    /// The posterior over the belief (`None` on an exact game or before `reset`).
+    pub fn posterior(&self) -> Option<&Posterior> {
+        self.noisy
+            .as_ref()
+            .and_then(|n| n.history.as_ref())
+            .map(History::current)
+    }
+
+    /// Late answers awaited: (sensor, physical steps since the query).
+    pub fn pending(&self) -> Vec<(u32, u64)> {
+        match &self.noisy {
+            Some(Noisy {
+                history: Some(h),
+                pending,
+                ..
+            }) => pending.iter().map(|&(s, t)| (s, h.now() - t)).collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    fn start_noisy(&mut self, p: Posterior) {
+        let window = self.game().sensors.max_delay();
+        if let Some(n) = &mut self.noisy {
+            n.history = Some(History::new(p, window, n.opts.env.clone()));
+            n.readings = 0;
+            n.pending.clear();
         }
     }
 
@@ -127,17 +253,32 @@ impl Planner {
                 "reset(): the initial belief holds states outside Win1 (the system cannot win from them even with complete information): {losing:?}"
             )));
         }
+        self.start_noisy(Posterior::uniform(&b));
         self.belief = Some(b);
         Ok(())
     }
 
-    /// Start from an explicit belief (for replays and verification).
+    /// Start from an explicit belief (for replays and verification); the posterior, on a
+    /// noisy game, is uniform over it.
     pub fn set_belief(&mut self, belief: Belief) {
+        self.start_noisy(Posterior::uniform(&belief));
         self.belief = Some(belief);
     }
 
-    /// The next decision at a system turn, drawn from [`Controller::choose`].
+    /// Start from an explicit posterior (a noisy game; on an exact game only its support
+    /// matters).
+    pub fn set_posterior(&mut self, p: Posterior) {
+        let b = p.belief();
+        self.start_noisy(p);
+        self.belief = Some(b);
+    }
+
+    /// The next decision at a system turn, drawn from [`Controller::choose`] (on a noisy
+    /// game, by the risk-bounded rule of [`crate::noisy`]).
     pub fn decide(&mut self) -> Result<Decision> {
+        if self.noisy.is_some() {
+            return self.decide_noisy();
+        }
         let b = self
             .belief
             .as_ref()
@@ -165,24 +306,201 @@ impl Planner {
         Ok(Decision::Act { action, fallback })
     }
 
-    /// The answer `value` of sensor `sensor`.
+    /// The answer `value` of sensor `sensor` (answer 1 for true, 0 for false), at once.
     pub fn sensed(&mut self, sensor: u32, value: bool) -> Result<()> {
-        let nb = self.belief()?.revise(self.game(), sensor as usize, value)?;
-        self.belief = Some(nb);
+        self.sensed_answer(sensor, u32::from(value), 0)
+    }
+
+    /// Answer `answer` of sensor `sensor`, queried `age` physical steps ago (0: just now).
+    /// On an exact game the answer is 0 or 1 and arrives at once.
+    pub fn sensed_answer(&mut self, sensor: u32, answer: u32, age: u32) -> Result<()> {
+        let game = self.game().clone();
+        let Some(n) = &mut self.noisy else {
+            if age != 0 {
+                return Err(Error::invalid(format!(
+                    "sensed(): an answer {age} steps late, but the sensors of this game answer at once"
+                )));
+            }
+            if answer > 1 {
+                return Err(Error::invalid(format!(
+                    "sensed(): answer {answer} of a sensor with answers 0 and 1"
+                )));
+            }
+            let nb = self.belief()?.revise(&game, sensor as usize, answer == 1)?;
+            self.belief = Some(nb);
+            return Ok(());
+        };
+        let h = n
+            .history
+            .as_mut()
+            .ok_or_else(|| Error::invalid("sensed(): call reset(obs) first"))?;
+        h.read(&game, sensor, answer, age)?;
+        let at = h.now().saturating_sub(u64::from(age));
+        if let Some(i) = n.pending.iter().position(|&p| p == (sensor, at)) {
+            n.pending.remove(i);
+        }
+        self.belief = Some(h.current().belief());
         Ok(())
     }
 
     /// The system applied `action` and then observed `obs`.
     pub fn acted(&mut self, action: u32, obs: u32) -> Result<()> {
-        let nb = self.belief()?.after_action(self.game(), action, obs)?;
+        let game = self.game().clone();
+        if let Some(n) = &mut self.noisy {
+            let h = n
+                .history
+                .as_mut()
+                .ok_or_else(|| Error::invalid("acted(): call reset(obs) first"))?;
+            h.act(&game, action, obs)?;
+            n.readings = 0;
+            self.belief = Some(h.current().belief());
+            return Ok(());
+        }
+        let nb = self.belief()?.after_action(&game, action, obs)?;
         self.belief = Some(nb);
         Ok(())
     }
 
     /// The environment moved and the system observed `obs`.
     pub fn env_moved(&mut self, obs: u32) -> Result<()> {
-        let nb = self.belief()?.after_env_move(self.game(), obs)?;
+        let game = self.game().clone();
+        if let Some(n) = &mut self.noisy {
+            let h = n
+                .history
+                .as_mut()
+                .ok_or_else(|| Error::invalid("env_moved(): call reset(obs) first"))?;
+            h.env_moved(&game, obs)?;
+            n.readings = 0;
+            self.belief = Some(h.current().belief());
+            return Ok(());
+        }
+        let nb = self.belief()?.after_env_move(&game, obs)?;
         self.belief = Some(nb);
         Ok(())
+    }
+
+    /// One physical decision of the noisy rule: sample `actions`, book its risk.
+    fn noisy_act(&mut self, actions: &[u32], outside: f64, kind: NoisyKind) -> Decision {
+        let action = actions[self.rng.random_range(0..actions.len())];
+        if let Some(n) = &mut self.noisy {
+            let l = &mut n.ledger;
+            l.decisions += 1;
+            l.risk_spent += outside;
+            l.risk_bound += match kind {
+                NoisyKind::Fallback => outside.max(n.opts.risk),
+                _ => n.opts.risk,
+            };
+            l.fallbacks += u64::from(kind == NoisyKind::Fallback);
+            l.waits += u64::from(kind == NoisyKind::Wait);
+        }
+        Decision::Act {
+            action,
+            fallback: kind == NoisyKind::Fallback,
+        }
+    }
+
+    /// The risk-bounded rule (module docs of [`crate::noisy`]).
+    fn decide_noisy(&mut self) -> Result<Decision> {
+        let game = self.game().clone();
+        let tables = self.controller.tables().clone();
+        let mode = self.controller.mode();
+        let Some(Noisy {
+            opts,
+            history: Some(h),
+            readings,
+            pending,
+            ..
+        }) = &self.noisy
+        else {
+            return Err(Error::invalid("decide(): call reset(obs) first"));
+        };
+        let post = h.current().clone();
+        let (risk, budget, now, readings) = (opts.risk, opts.reading_budget, h.now(), *readings);
+        if let Some(&q) = post
+            .states()
+            .iter()
+            .find(|&&q| game.owner(q) != Player::System)
+        {
+            return Err(Error::invalid(format!(
+                "decide(): state {q} of the belief is an environment state: it is not the system's turn"
+            )));
+        }
+        let (credible, mass) = post.credible(risk);
+        let outside = (1.0 - mass).max(0.0);
+        if let Some(support) = tables.support(&credible, mode) {
+            return Ok(self.noisy_act(&support, outside, NoisyKind::Credible));
+        }
+        if readings < budget {
+            let cb = Belief::new(credible.clone());
+            let reason = match self.controller.sensing_query(&cb) {
+                SensingAnswer::Sense { sensor, depth } => {
+                    let usable = post
+                        .states()
+                        .iter()
+                        .all(|&q| game.sensors.is_enabled(sensor as usize, q));
+                    let late = game.sensors.delay(sensor as usize) > 0;
+                    if usable && (!late || !pending.contains(&(sensor, now))) {
+                        if let Some(n) = &mut self.noisy {
+                            n.readings += 1;
+                            n.ledger.readings += 1;
+                            if late {
+                                n.pending.push((sensor, now));
+                            }
+                        }
+                        return Ok(Decision::Sense { sensor, depth });
+                    }
+                    if usable {
+                        // The answer is on its way: wait with a move safe for all of C_δ.
+                        let wait = tables.allowed_actions(&credible);
+                        if !wait.is_empty() {
+                            return Ok(self.noisy_act(&wait, outside, NoisyKind::Wait));
+                        }
+                    }
+                    None
+                }
+                SensingAnswer::Reach => {
+                    return Err(Error::invalid(
+                        "decide(): f_P and f_S disagree at the credible set (an inconsistent sensing cache?)",
+                    ))
+                }
+                SensingAnswer::Unsolvable => Some(DeadEndReason::NoSensingStrategy),
+                SensingAnswer::OverBudget { .. } => Some(DeadEndReason::SensingBudget),
+            };
+            if let Some(reason) = reason {
+                // A dead end of C_δ (Assumption 1 fails there): as the exact planner does.
+                self.dead_ends.push(DeadEnd {
+                    belief: credible.clone(),
+                    reason,
+                });
+                let actions = tables.allowed_actions(&credible);
+                if actions.is_empty() {
+                    return Err(Error::DeadEnd { belief: credible });
+                }
+                return Ok(self.noisy_act(&actions, outside, NoisyKind::Fallback));
+            }
+        }
+        // The reading budget is spent (or f_S(C_δ) needs a sensor not enabled on the whole
+        // support, or waits for an answer with allow(C_δ) empty): f_P on the longest prefix
+        // of the weight order where it is defined.
+        let order = post.order();
+        for len in (1..=order.len()).rev() {
+            let mut prefix: Vec<u32> = order[..len].iter().map(|&i| post.states()[i]).collect();
+            prefix.sort_unstable();
+            if let Some(support) = tables.support(&prefix, mode) {
+                let out = (1.0 - post.mass(&prefix)).max(0.0);
+                return Ok(self.noisy_act(&support, out, NoisyKind::Fallback));
+            }
+        }
+        self.dead_ends.push(DeadEnd {
+            belief: post.states().to_vec(),
+            reason: DeadEndReason::NoSensingStrategy,
+        });
+        let actions = tables.allowed_actions(&credible);
+        if actions.is_empty() {
+            return Err(Error::DeadEnd {
+                belief: post.states().to_vec(),
+            });
+        }
+        Ok(self.noisy_act(&actions, outside, NoisyKind::Fallback))
     }
 }

@@ -4,6 +4,18 @@
 //! paper. The true initial state is drawn uniformly from the initial states (or given); every
 //! random choice (initial state, environment, planner) comes from the seed, so the same seed
 //! gives the same trace (decision times aside).
+//!
+//! Noisy sensors: the answer of a sensor with an error model is drawn from its likelihood at
+//! the true state, from its own stream of the seed (stream 2; the environment draws from
+//! stream 1, the planner from its own seed), so a run whose sensors are exact draws nothing
+//! more and is the same run as before. A late answer is handed to the planner, with its age,
+//! after the physical step at which it is due.
+//!
+//! Crashes: a crash is a physical step after which the true state is outside Win₁ (a doomed
+//! state of the product, after a violation of a safety part such as `G !crash`, is never in
+//! Win₁) while it was inside before, or a step at which the planner's action (or sensor) is
+//! not enabled at the true state (the run then stops). The trace counts them with the risk the
+//! planner booked ([`crate::planner::RiskLedger`]).
 
 use crate::composite::StepKind;
 use crate::error::{Error, Result};
@@ -87,6 +99,20 @@ pub struct Trace {
     pub belief_offsets: Vec<u64>,
     /// Recorded belief states (see `belief_offsets`).
     pub belief_states: Vec<u32>,
+    /// The answer of each sensing step (drawn at the query, even when it arrives late).
+    pub answer: Vec<Option<u32>>,
+    /// Steps at which a crash happened (see the module docs).
+    pub crash_steps: Vec<u32>,
+    /// Risk bound the planner booked during the run (0 on an exact game).
+    pub risk_bound: f64,
+    /// Posterior weight the planner left outside the sets it acted on (0 on an exact game).
+    pub risk_spent: f64,
+    /// Late answers handed to the planner.
+    pub late_answers: u32,
+    /// Decisions that waited for a late answer.
+    pub waits: u64,
+    /// Decisions taken by the noisy rule's fallback.
+    pub noisy_fallbacks: u64,
     /// The true initial state.
     pub initial_state: u32,
     /// Why the run stopped before N steps, if it did.
@@ -122,6 +148,13 @@ pub fn simulate(
     } = *opts;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(1);
+    let mut noise = ChaCha8Rng::seed_from_u64(seed);
+    noise.set_stream(2);
+    let sol = planner.solution().clone();
+    let ledger0 = planner.ledger().cloned().unwrap_or_default();
+    // Late answers: (due physical step, sensor, answer, physical step of the query).
+    let mut late: Vec<(u64, u32, u32, u64)> = Vec::new();
+    let mut phys: u64 = 0;
     let init = &game.graph.initial;
     let mut q = match initial_state {
         Some(q) => {
@@ -161,20 +194,37 @@ pub fn simulate(
                 };
                 match d {
                     Decision::Sense { sensor, depth } => {
-                        let v = game.sensors.is_true(sensor as usize, q);
-                        planner.sensed(sensor, v)?;
+                        let i = sensor as usize;
+                        if !game.sensors.is_enabled(i, q) {
+                            t.crash_steps.push(t.kind.len() as u32);
+                            t.stopped = Some(format!(
+                                "sensor {sensor} is not enabled at the true state {q}: the planner sensed on a credible set without it (a crash)"
+                            ));
+                            break;
+                        }
+                        let answer = match game.sensors.error(i) {
+                            Some(e) if !e.is_exact() => draw_answer(game, i, q, &mut noise),
+                            _ => u32::from(game.sensors.is_true(i, q)),
+                        };
+                        let delay = game.sensors.delay(i);
+                        if delay == 0 {
+                            planner.sensed_answer(sensor, answer, 0)?;
+                        } else {
+                            late.push((phys + u64::from(delay), sensor, answer, phys));
+                        }
                         let p = phase.get_or_insert((depth, 0));
                         p.1 += 1;
                         t.push(
                             StepKind::Sensing,
                             sensor,
-                            Some(v),
+                            (game.sensors.num_answers(i) == 2).then_some(answer == 1),
                             planner.belief()?.len(),
                             q,
                             game,
                             dt,
                             false,
                         );
+                        t.answer.push(Some(answer));
                         t.record(planner, record_beliefs)?;
                     }
                     Decision::Act { action, fallback } => {
@@ -182,13 +232,18 @@ pub fn simulate(
                             t.sensing_phases.push(p);
                         }
                         let Some(nq) = g.successor(q, action) else {
-                            t.stopped = Some(format!(
-                                "the fallback action {action} is not enabled at the true state {q}"
-                            ));
+                            t.crash_steps.push(t.kind.len() as u32);
+                            t.stopped = Some(if fallback || !planner.is_noisy() {
+                                format!("the fallback action {action} is not enabled at the true state {q}")
+                            } else {
+                                format!("the action {action} is not enabled at the true state {q}: the planner acted on a credible set without it (a crash)")
+                            });
                             break;
                         };
+                        let was = sol.is_winning(q);
                         q = nq;
                         planner.acted(action, game.graph.obs[q as usize])?;
+                        phys += 1;
                         t.push(
                             StepKind::System,
                             action,
@@ -199,6 +254,11 @@ pub fn simulate(
                             dt,
                             fallback,
                         );
+                        t.answer.push(None);
+                        if was && !sol.is_winning(q) {
+                            t.crash_steps.push(t.kind.len() as u32 - 1);
+                        }
+                        deliver(planner, &mut late, phys, &mut t)?;
                         t.record(planner, record_beliefs)?;
                     }
                 }
@@ -217,8 +277,10 @@ pub fn simulate(
                         "the environment chose action {a}, not enabled at state {q}"
                     )));
                 };
+                let was = sol.is_winning(q);
                 q = nq;
                 planner.env_moved(game.graph.obs[q as usize])?;
+                phys += 1;
                 t.push(
                     StepKind::Environment,
                     a,
@@ -229,6 +291,11 @@ pub fn simulate(
                     0,
                     false,
                 );
+                t.answer.push(None);
+                if was && !sol.is_winning(q) {
+                    t.crash_steps.push(t.kind.len() as u32 - 1);
+                }
+                deliver(planner, &mut late, phys, &mut t)?;
                 t.record(planner, record_beliefs)?;
             }
         }
@@ -236,7 +303,57 @@ pub fn simulate(
     if let Some(p) = phase.take() {
         t.sensing_phases.push(p);
     }
+    if let Some(l) = planner.ledger() {
+        t.risk_bound = l.risk_bound - ledger0.risk_bound;
+        t.risk_spent = l.risk_spent - ledger0.risk_spent;
+        t.waits = l.waits - ledger0.waits;
+        t.noisy_fallbacks = l.fallbacks - ledger0.fallbacks;
+    }
     Ok(t)
+}
+
+/// An answer of sensor `i` at state `q`, drawn from its likelihood (inverse CDF).
+fn draw_answer(game: &Game, i: usize, q: u32, rng: &mut ChaCha8Rng) -> u32 {
+    let k = game.sensors.num_answers(i);
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    let mut last = 0;
+    for j in 0..k {
+        let p = game.sensors.likelihood(i, q, j);
+        if p > 0.0 {
+            last = j;
+            acc += p;
+            if u < acc {
+                return j;
+            }
+        }
+    }
+    // Rounding left u above the sum: the last possible answer.
+    last
+}
+
+/// Hand the planner the late answers due at physical step `now`, in query order.
+fn deliver(
+    planner: &mut Planner,
+    late: &mut Vec<(u64, u32, u32, u64)>,
+    now: u64,
+    t: &mut Trace,
+) -> Result<()> {
+    if late.is_empty() {
+        return Ok(());
+    }
+    let mut i = 0;
+    while i < late.len() {
+        let (due, sensor, answer, asked) = late[i];
+        if due <= now {
+            late.remove(i);
+            planner.sensed_answer(sensor, answer, (now - asked) as u32)?;
+            t.late_answers += 1;
+        } else {
+            i += 1;
+        }
+    }
+    Ok(())
 }
 
 impl Trace {
@@ -269,6 +386,11 @@ impl Trace {
             self.belief_offsets.push(self.belief_states.len() as u64);
         }
         Ok(())
+    }
+
+    /// Number of crashes.
+    pub fn crashes(&self) -> usize {
+        self.crash_steps.len()
     }
 
     /// Number of steps.

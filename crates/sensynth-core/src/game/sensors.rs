@@ -38,6 +38,137 @@ pub struct Sensors {
     pub num_enable_keys: usize,
     /// The sensors, in declaration order (their index breaks ties).
     pub sensors: Vec<Sensor>,
+    /// Error model of every sensor, in the order of `sensors`; empty: every sensor is perfect
+    /// and answers at once (today's model).
+    #[serde(default)]
+    pub errors: Vec<ErrorModel>,
+}
+
+/// Most physical steps a sensor answer may be late.
+pub const MAX_DELAY: u32 = 64;
+
+/// Most answers of a likelihood table.
+pub const MAX_ANSWERS: u32 = 64;
+
+/// How a sensor's answer is distributed at a state.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Likelihood {
+    /// Two answers, 1 ("true") and 0: P(1 | φ holds) = 1 − false_negative,
+    /// P(1 | φ fails) = false_positive.
+    Rates {
+        /// P(answer 1 | φ fails).
+        false_positive: f64,
+        /// P(answer 0 | φ holds).
+        false_negative: f64,
+    },
+    /// `answers` answers; P(answer j | state q) = `table[truth_key(q) · answers + j]` (the
+    /// paper's "distribution over a set of states", one row per truth key).
+    Table {
+        /// Number of answers k (at least 2).
+        answers: u32,
+        /// Row-major, one row of k probabilities per truth key.
+        table: Vec<f64>,
+    },
+}
+
+/// A sensor's error model: the likelihood of its answers and how late they arrive. Answers to
+/// repeated queries in the same state are independent draws.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ErrorModel {
+    /// The answer distribution.
+    pub likelihood: Likelihood,
+    /// Physical steps between the query and its answer (0: at once).
+    pub delay: u32,
+}
+
+impl ErrorModel {
+    /// A perfect, instantaneous sensor.
+    pub fn perfect() -> ErrorModel {
+        ErrorModel::rates(0.0, 0.0, 0)
+    }
+
+    /// False-positive and false-negative rates with a delay.
+    pub fn rates(false_positive: f64, false_negative: f64, delay: u32) -> ErrorModel {
+        ErrorModel {
+            likelihood: Likelihood::Rates {
+                false_positive,
+                false_negative,
+            },
+            delay,
+        }
+    }
+
+    /// Does the sensor answer the truth at once (rates 0, or a 0/1 table that is the truth)?
+    pub fn is_exact(&self) -> bool {
+        self.delay == 0
+            && matches!(self.likelihood, Likelihood::Rates { false_positive, false_negative }
+                if false_positive == 0.0 && false_negative == 0.0)
+    }
+
+    /// Number of answers (2 for rates).
+    pub fn num_answers(&self) -> u32 {
+        match &self.likelihood {
+            Likelihood::Rates { .. } => 2,
+            Likelihood::Table { answers, .. } => *answers,
+        }
+    }
+
+    /// Validate against `num_truth_keys` keys: rates in [0, 1) with fp + fn < 1 (else the
+    /// answer says nothing or inverts the truth), k in [2, MAX_ANSWERS], rows of k
+    /// probabilities in [0, 1] summing to 1, delay at most [`MAX_DELAY`].
+    pub fn check(&self, sensor: &str, num_truth_keys: usize) -> Result<()> {
+        let bad = |m: String| Err(Error::invalid(format!("sensor '{sensor}': {m}")));
+        if self.delay > MAX_DELAY {
+            return bad(format!(
+                "delay {} is above the limit {MAX_DELAY}",
+                self.delay
+            ));
+        }
+        match &self.likelihood {
+            Likelihood::Rates {
+                false_positive: fp,
+                false_negative: fneg,
+            } => {
+                for (what, r) in [("false_positive", fp), ("false_negative", fneg)] {
+                    if !(0.0..1.0).contains(r) {
+                        return bad(format!("{what} {r} is not in [0, 1)"));
+                    }
+                }
+                if fp + fneg >= 1.0 {
+                    return bad(format!(
+                        "false_positive + false_negative = {} must be below 1 (at 1 the answer says nothing, above it inverts the truth)",
+                        fp + fneg
+                    ));
+                }
+            }
+            Likelihood::Table { answers, table } => {
+                if !(2..=MAX_ANSWERS).contains(answers) {
+                    return bad(format!(
+                        "a likelihood table has {answers} answers (2 to {MAX_ANSWERS})"
+                    ));
+                }
+                let k = *answers as usize;
+                if table.len() != num_truth_keys * k {
+                    return bad(format!(
+                        "the likelihood table has {} entries, expected {num_truth_keys} rows of {k}",
+                        table.len()
+                    ));
+                }
+                for (row, r) in table.chunks(k).enumerate() {
+                    if let Some(p) = r.iter().find(|p| !(0.0..=1.0).contains(*p)) {
+                        return bad(format!(
+                            "likelihood row {row}: probability {p} is not in [0, 1]"
+                        ));
+                    }
+                    let sum: f64 = r.iter().sum();
+                    if (sum - 1.0).abs() > 1e-9 {
+                        return bad(format!("likelihood row {row} sums to {sum}, not 1"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Sensors {
@@ -77,6 +208,75 @@ impl Sensors {
     fn ekey(&self, q: u32) -> usize {
         let s = self.mapped(q);
         self.enable_key.as_ref().map_or(s, |k| k[s] as usize)
+    }
+
+    /// The error model of sensor `i` (`None`: perfect and instantaneous).
+    #[inline]
+    pub fn error(&self, i: usize) -> Option<&ErrorModel> {
+        self.errors.get(i)
+    }
+
+    /// Is every sensor perfect and instantaneous (the paper's model)?
+    pub fn is_exact(&self) -> bool {
+        self.errors.iter().all(ErrorModel::is_exact)
+    }
+
+    /// Number of answers of sensor `i` (2 unless a likelihood table says otherwise).
+    pub fn num_answers(&self, i: usize) -> u32 {
+        self.error(i).map_or(2, ErrorModel::num_answers)
+    }
+
+    /// Delay of sensor `i` in physical steps.
+    pub fn delay(&self, i: usize) -> u32 {
+        self.error(i).map_or(0, |e| e.delay)
+    }
+
+    /// Largest delay of any sensor.
+    pub fn max_delay(&self) -> u32 {
+        self.errors.iter().map(|e| e.delay).max().unwrap_or(0)
+    }
+
+    /// P(sensor `i` answers `answer` | the state is `q`); a perfect sensor answers 1 where
+    /// its formula holds and 0 elsewhere. Answers beyond the sensor's range have probability 0.
+    pub fn likelihood(&self, i: usize, q: u32, answer: u32) -> f64 {
+        match self.error(i).map(|e| &e.likelihood) {
+            None => f64::from(u8::from(u32::from(self.is_true(i, q)) == answer)),
+            Some(Likelihood::Rates {
+                false_positive,
+                false_negative,
+            }) => match (self.is_true(i, q), answer) {
+                (true, 1) => 1.0 - false_negative,
+                (true, 0) => *false_negative,
+                (false, 1) => *false_positive,
+                (false, 0) => 1.0 - false_positive,
+                _ => 0.0,
+            },
+            Some(Likelihood::Table { answers, table }) => {
+                if answer >= *answers {
+                    0.0
+                } else {
+                    table[self.tkey(q) * *answers as usize + answer as usize]
+                }
+            }
+        }
+    }
+
+    /// The same sensors with error models (one per sensor, in order), validated.
+    pub fn with_errors(&self, errors: Vec<ErrorModel>) -> Result<Sensors> {
+        if errors.len() != self.sensors.len() {
+            return Err(Error::LengthMismatch {
+                what: "sensor error models".into(),
+                expected: self.sensors.len(),
+                got: errors.len(),
+            });
+        }
+        for (s, e) in self.sensors.iter().zip(&errors) {
+            e.check(&s.name, self.num_truth_keys)?;
+        }
+        Ok(Sensors {
+            errors,
+            ..self.clone()
+        })
     }
 
     /// Does the formula of sensor `i` hold at `q`?
@@ -186,6 +386,18 @@ impl Sensors {
                 }
             }
         }
+        if !self.errors.is_empty() {
+            if self.errors.len() != self.sensors.len() {
+                return Err(Error::LengthMismatch {
+                    what: "sensor error models".into(),
+                    expected: self.sensors.len(),
+                    got: self.errors.len(),
+                });
+            }
+            for (s, e) in self.sensors.iter().zip(&self.errors) {
+                e.check(&s.name, self.num_truth_keys)?;
+            }
+        }
         Ok(())
     }
 
@@ -207,6 +419,11 @@ impl Sensors {
     pub fn select(&self, keep: &[usize]) -> Sensors {
         Sensors {
             sensors: keep.iter().map(|&i| self.sensors[i].clone()).collect(),
+            errors: if self.errors.is_empty() {
+                Vec::new()
+            } else {
+                keep.iter().map(|&i| self.errors[i].clone()).collect()
+            },
             ..self.clone()
         }
     }
