@@ -691,6 +691,53 @@ class Game(_TurnModel):
         keep = [self._sensor_index(n) for n in names]
         return Game(self.core.with_sensors(keep), arena=self.arena, automaton=self.automaton)
 
+    def with_sensor_errors(
+        self,
+        *,
+        false_positive: float = 0.0,
+        false_negative: float = 0.0,
+        delay: int = 0,
+        overrides: Mapping[str, Any] | None = None,
+    ) -> Game:
+        """The same game with noisy or delayed sensors (see :mod:`sensynth.noisy`).
+
+        Every sensor gets the given rates and delay; ``overrides`` maps sensor names to an
+        :class:`~sensynth.noisy.ErrorModel` or a mapping of its fields (``false_positive``,
+        ``false_negative``, ``delay``, ``likelihood``: a states × answers table). The result
+        shares this game's play: a solution of one serves the other.
+
+        Raises:
+            InvalidArgumentError: An unknown sensor name (did-you-mean), a rate outside
+                [0, 1), rates summing to 1 or more, a likelihood row not summing to 1.
+        """
+        from .noisy import error_models
+
+        models = error_models(
+            self.sensor_names,
+            false_positive=false_positive,
+            false_negative=false_negative,
+            delay=delay,
+            overrides=overrides,
+        )
+        core = _core.with_sensor_errors(self.core, [m.as_core() for m in models])
+        return Game(core, arena=self.arena, automaton=self.automaton)
+
+    @property
+    def sensor_errors(self) -> list[dict[str, Any]]:
+        """The error model of every sensor (empty when none was declared)."""
+        return list(_core.sensor_errors(self.core))
+
+    @property
+    def is_noisy(self) -> bool:
+        """Has a sensor a non-zero error rate, a likelihood table or a delay?"""
+        return any(
+            e["table"] is not None
+            or e["delay"] > 0
+            or e["false_positive"] > 0
+            or e["false_negative"] > 0
+            for e in self.sensor_errors
+        )
+
     def to_pgsolver(self, path: str | Path | None = None) -> str | None:
         """The game as a PGSolver max-parity game (see docs/formats.md); to ``path`` if given."""
         text = str(self.core.to_pgsolver())

@@ -11,6 +11,12 @@ At a system turn :meth:`Planner.decide` returns a :class:`Sense` query while f_P
 undefined (f_S picks the sensor that reaches a belief where f_P is defined with the fewest
 sensing actions in the worst case), then an :class:`Act`. Use it with an outside simulator
 or a real robot; :func:`sensynth.simulate` runs it in Rust.
+
+On a game with noisy or delayed sensors (:meth:`sensynth.Game.with_sensor_errors`) the
+planner also keeps a posterior over B and decides by the risk-bounded rule of
+docs/noisy.md: act with f_P on the credible set (the smallest part of B holding 1 − ``risk``
+of the posterior), else sense with f_S on it, within ``reading_budget`` readings per
+decision. ``sensed(φ, answer, age=d)`` applies an answer that arrives d physical steps late.
 """
 
 from __future__ import annotations
@@ -47,6 +53,12 @@ class Planner:
             (see docs/progress.md).
         seed: Seed of the planner's random choices.
         sensing_budget: Node budget of one sensing search.
+        risk: δ, the posterior weight a decision may leave outside the set it acts on
+            (noisy games only).
+        reading_budget: Most readings between two physical actions (noisy games only).
+        env_weights: The environment's model for the posterior: a weight per game edge
+            (default: uniform over the enabled moves).
+        force_noisy: Run the weighted rule even when every sensor is exact (for comparisons).
     """
 
     def __init__(
@@ -57,6 +69,10 @@ class Planner:
         mode: str = "paper",
         seed: int | None = 0,
         sensing_budget: int = DEFAULT_SENSING_BUDGET,
+        risk: float = _core.DEFAULT_RISK,
+        reading_budget: int = _core.DEFAULT_READING_BUDGET,
+        env_weights: Any = None,
+        force_noisy: bool = False,
     ) -> None:
         self.game = expect(game, Game, "Planner()", "game")
         self.solution = expect(
@@ -68,7 +84,24 @@ class Planner:
         self._sensor_ix = {n: i for i, n in enumerate(self._sensors)}
         self._act_ix = {n: i for i, n in enumerate(self._sys)}
         # The core checks that the solution belongs to this game.
-        self.core = _core.Planner(game.core, self.solution.core, mode, seed, sensing_budget)
+        if isinstance(risk, bool) or not isinstance(risk, (int, float, np.floating)):
+            raise InvalidArgumentError(f"Planner(): risk must be a number, got {risk!r}")
+        weights = None
+        if env_weights is not None:
+            weights = np.ascontiguousarray(env_weights, dtype=np.float64)
+            if weights.ndim != 1:
+                raise InvalidArgumentError("Planner(): env_weights must be 1-d (one per edge)")
+        self.core = _core.Planner(
+            game.core,
+            self.solution.core,
+            mode,
+            seed,
+            sensing_budget,
+            float(risk),
+            reading_budget,
+            weights,
+            bool(force_noisy),
+        )
 
     def reset(self, obs: Any = None, *, state: Any = None) -> None:
         """Start a run from an observation (or from the observation of a true state)."""
@@ -89,14 +122,50 @@ class Planner:
         """The next decision at a system turn: a :class:`Sense` or an :class:`Act`."""
         return self.core.decide()
 
-    def sensed(self, sensor: str, value: bool) -> None:
-        """Report the answer of a sensing action."""
+    def sensed(self, sensor: str, value: bool | int, *, age: int = 0) -> None:
+        """Report the answer of a sensing action, queried ``age`` physical steps ago.
+
+        The answer is a bool, or an answer index of a likelihood table.
+        """
         ix = self._sensor_ix.get(sensor)
         if ix is None:
             raise InvalidArgumentError(f"sensed(): unknown sensor {sensor!r}")
-        if not isinstance(value, (bool, np.bool_)):
-            raise InvalidArgumentError(f"sensed(): the answer must be a bool, got {value!r}")
-        self.core.sensed(ix, bool(value))
+        if isinstance(value, (bool, np.bool_)):
+            answer = int(bool(value))
+        elif isinstance(value, (int, np.integer)) and value >= 0:
+            answer = int(value)
+        else:
+            raise InvalidArgumentError(
+                f"sensed(): the answer must be a bool or an answer index, got {value!r}"
+            )
+        if isinstance(age, bool) or not isinstance(age, (int, np.integer)) or age < 0:
+            raise InvalidArgumentError(f"sensed(): age must be a natural number, got {age!r}")
+        self.core.sensed_answer(ix, answer, int(age))
+
+    @property
+    def is_noisy(self) -> bool:
+        """Does the planner run the noisy rule (some sensor is noisy or late)?"""
+        return bool(self.core.is_noisy)
+
+    @property
+    def posterior(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(states, weights) of the posterior over the belief; None on an exact game."""
+        p = self.core.posterior
+        return None if p is None else (np.asarray(p[0]), np.asarray(p[1]))
+
+    def set_posterior(self, states: Any, weights: Any) -> None:
+        """Start from an explicit posterior (weights are normalised)."""
+        self.core.set_posterior(states, [float(w) for w in weights])
+
+    @property
+    def ledger(self) -> dict[str, Any] | None:
+        """Risk taken so far: decisions, risk_bound, risk_spent, fallbacks, waits, readings."""
+        return self.core.ledger
+
+    @property
+    def pending(self) -> list[tuple[str, int]]:
+        """Late answers awaited: (sensor, physical steps since the query)."""
+        return [(self._sensors[s], int(a)) for s, a in self.core.pending]
 
     def acted(self, action: str, obs: int) -> None:
         """Report the physical action taken and the observation that followed."""

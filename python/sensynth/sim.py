@@ -43,6 +43,15 @@ class SimulationResult:
         sensing_phases: (depth f_S reported, sensing actions used) per sensing phase.
         dead_ends: (belief, reason) per dead end met.
         stopped: Why the run ended early, or None.
+        answer: Answer index of sensing steps (drawn at the query), -1 for physical steps.
+        crash_steps: Steps after which the true state left Win₁ (or whose action or sensor
+            was not enabled at the true state): crashes, see docs/noisy.md.
+        risk_bound: Σ of the planner's per-decision bound (δ, or the weight left out at a
+            fallback); 0 on an exact game.
+        risk_spent: Σ of the posterior weight left outside the sets acted on.
+        late_answers: Late answers delivered.
+        waits: Decisions that waited for a late answer.
+        noisy_fallbacks: Decisions of the noisy rule's fallback.
     """
 
     game: Game
@@ -60,6 +69,13 @@ class SimulationResult:
     stopped: str | None = None
     belief_offsets: np.ndarray | None = None
     belief_states: np.ndarray | None = None
+    answer: np.ndarray | None = None
+    crash_steps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint32))
+    risk_bound: float = 0.0
+    risk_spent: float = 0.0
+    late_answers: int = 0
+    waits: int = 0
+    noisy_fallbacks: int = 0
 
     def belief(self, step: int) -> np.ndarray:
         """The belief after ``step`` (needs ``record_beliefs=True``); -1 is the initial one."""
@@ -111,6 +127,13 @@ class SimulationResult:
             "fallback_actions": int(self.fallback.sum()),
             "max_sensing_depth": max((d for d, _ in self.sensing_phases), default=0),
             "stopped": self.stopped,
+            "crashes": int(len(self.crash_steps)),
+            "risk_bound": float(self.risk_bound),
+            "risk_spent": float(self.risk_spent),
+            "readings": int(np.sum(self.kind == SENSING)),
+            "late_answers": int(self.late_answers),
+            "waits": int(self.waits),
+            "noisy_fallbacks": int(self.noisy_fallbacks),
         }
 
     def table(self) -> dict[str, np.ndarray]:
@@ -165,6 +188,8 @@ def simulate(
     sensing_budget: int = DEFAULT_SENSING_BUDGET,
     planner: Planner | None = None,
     record_beliefs: bool = False,
+    risk: float = _core.DEFAULT_RISK,
+    reading_budget: int = _core.DEFAULT_READING_BUDGET,
 ) -> SimulationResult:
     """Run the composite controller for ``steps`` steps.
 
@@ -180,6 +205,8 @@ def simulate(
         sensing_budget: Node budget of one sensing search.
         planner: Reuse a planner (and its sensing cache); its mode and seed are kept.
         record_beliefs: Keep the belief after every step (see :meth:`SimulationResult.belief`).
+        risk: δ of the noisy rule (games with noisy or late sensors; see docs/noisy.md).
+        reading_budget: Most readings per decision of the noisy rule.
 
     Raises:
         InvalidArgumentError: The initial belief holds states outside Win₁ (named).
@@ -194,7 +221,15 @@ def simulate(
         p = planner
     else:
         sol = solution if solution is not None else solve(game)
-        p = Planner(game, sol, mode=mode, seed=seed, sensing_budget=sensing_budget)
+        p = Planner(
+            game,
+            sol,
+            mode=mode,
+            seed=seed,
+            sensing_budget=sensing_budget,
+            risk=risk,
+            reading_budget=reading_budget,
+        )
     env_arg: Any = env
     if isinstance(env, np.ndarray):
         env_arg = _scores(env)
@@ -218,6 +253,13 @@ def simulate(
         stopped=raw["stopped"],
         belief_offsets=np.asarray(raw["belief_offsets"]) if record_beliefs else None,
         belief_states=np.asarray(raw["belief_states"]) if record_beliefs else None,
+        answer=np.asarray(raw["answer"]),
+        crash_steps=np.asarray(raw["crash_steps"]),
+        risk_bound=float(raw["risk_bound"]),
+        risk_spent=float(raw["risk_spent"]),
+        late_answers=int(raw["late_answers"]),
+        waits=int(raw["waits"]),
+        noisy_fallbacks=int(raw["noisy_fallbacks"]),
     )
 
 

@@ -414,8 +414,31 @@ impl Planner {
         else {
             return Err(Error::invalid("decide(): call reset(obs) first"));
         };
-        let post = h.current().clone();
         let (risk, budget, now, readings) = (opts.risk, opts.reading_budget, h.now(), *readings);
+        // Decide on the posterior given that the play is not lost yet: a state of the support
+        // outside Win₁ means a crash has already happened (and was booked at the decision
+        // that risked it); nothing can be done for it.
+        let post = h.current().clone();
+        let post = if post.states().iter().all(|&q| tables.is_winning(q)) {
+            post
+        } else {
+            let (states, weights): (Vec<u32>, Vec<f64>) = post
+                .states()
+                .iter()
+                .zip(post.weights())
+                .filter(|(&q, _)| tables.is_winning(q))
+                .map(|(&q, &w)| (q, w))
+                .unzip();
+            if states.is_empty() {
+                let belief = post.states().to_vec();
+                self.dead_ends.push(DeadEnd {
+                    belief: belief.clone(),
+                    reason: DeadEndReason::NoSensingStrategy,
+                });
+                return Err(Error::DeadEnd { belief });
+            }
+            Posterior::new(states, weights)?
+        };
         if let Some(&q) = post
             .states()
             .iter()

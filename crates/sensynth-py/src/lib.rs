@@ -7,6 +7,7 @@ mod controller;
 mod errors;
 mod exact;
 mod game;
+mod noisy;
 mod planner;
 mod solve;
 
@@ -38,6 +39,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(closed_loop::verify, m)?)?;
     m.add_function(wrap_pyfunction!(closed_loop::design_sensors, m)?)?;
     m.add_function(wrap_pyfunction!(controller::export_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(noisy::with_sensor_errors, m)?)?;
+    m.add_function(wrap_pyfunction!(noisy::sensor_errors, m)?)?;
+    m.add_function(wrap_pyfunction!(noisy::sensor_likelihood, m)?)?;
+    m.add("DEFAULT_RISK", sensynth_core::noisy::DEFAULT_RISK)?;
+    m.add(
+        "DEFAULT_READING_BUDGET",
+        sensynth_core::noisy::DEFAULT_READING_BUDGET,
+    )?;
+    m.add("MAX_DELAY", sensynth_core::game::sensors::MAX_DELAY)?;
     // Constants defined once, in the core; the Python side reads them from here.
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     let modes: Vec<&str> = ProgressMode::ALL.iter().map(|m| m.name()).collect();

@@ -9,10 +9,14 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rand_chacha::ChaCha8Rng;
 use sensynth_core::belief::Belief;
+use sensynth_core::noisy::{
+    EnvModel, NoiseOptions, Posterior, DEFAULT_READING_BUDGET, DEFAULT_RISK,
+};
 use sensynth_core::planner::Decision;
 use sensynth_core::progress::ProgressMode;
 use sensynth_core::sim::{self, Environment, GreedyEnvironment, SimOptions, UniformEnvironment};
 use sensynth_core::Error;
+use std::sync::Arc;
 
 /// Decision: apply sensing action `sensor`; `depth` sensing actions suffice at worst.
 #[pyclass(frozen, eq, hash, get_all, module = "sensynth._core")]
@@ -158,13 +162,18 @@ impl Planner {
 #[pymethods]
 impl Planner {
     #[new]
-    #[pyo3(signature = (game, solution, mode="paper", seed=None, sensing_budget=None))]
+    #[pyo3(signature = (game, solution, mode="paper", seed=None, sensing_budget=None, risk=None, reading_budget=None, env_weights=None, force_noisy=false))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         game: &Game,
         solution: &Solution,
         mode: &str,
         seed: Option<&Bound<'_, PyAny>>,
         sensing_budget: Option<&Bound<'_, PyAny>>,
+        risk: Option<f64>,
+        reading_budget: Option<&Bound<'_, PyAny>>,
+        env_weights: Option<PyReadonlyArray1<'_, f64>>,
+        force_noisy: bool,
     ) -> PyResult<Self> {
         let mode = ProgressMode::parse(mode).py()?;
         let sol = solution.for_game(game, "Planner()")?;
@@ -173,9 +182,96 @@ impl Planner {
             .map(|b| natural(b, "sensing_budget"))
             .transpose()?
             .unwrap_or(sensynth_core::composite::DEFAULT_SENSING_BUDGET);
-        Ok(Planner {
-            inner: sensynth_core::planner::Planner::new(&sol, mode, seed, budget),
+        let mut inner = sensynth_core::planner::Planner::new(&sol, mode, seed, budget);
+        let reading_budget = reading_budget
+            .map(|b| natural_u32(b, "reading_budget"))
+            .transpose()?
+            .unwrap_or(DEFAULT_READING_BUDGET);
+        inner
+            .set_noise(NoiseOptions {
+                risk: risk.unwrap_or(DEFAULT_RISK),
+                reading_budget,
+                env: match env_weights {
+                    None => EnvModel::Uniform,
+                    Some(w) => EnvModel::Weights(Arc::new(w.as_array().to_vec())),
+                },
+                force: force_noisy,
+            })
+            .py()?;
+        Ok(Planner { inner })
+    }
+
+    /// Does the planner run the noisy rule?
+    #[getter]
+    fn is_noisy(&self) -> bool {
+        self.inner.is_noisy()
+    }
+
+    /// Answer `answer` of sensor `sensor`, queried `age` physical steps ago.
+    fn sensed_answer(
+        &mut self,
+        sensor: &Bound<'_, PyAny>,
+        answer: &Bound<'_, PyAny>,
+        age: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let s = natural_u32(sensor, "sensed(): sensor")?;
+        let a = natural_u32(answer, "sensed(): answer")?;
+        let age = natural_u32(age, "sensed(): age")?;
+        self.inner.sensed_answer(s, a, age).py()
+    }
+
+    /// The posterior (states, weights), or None on an exact game or before reset.
+    #[getter]
+    fn posterior<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> Option<(Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<f64>>)> {
+        self.inner.posterior().map(|p| {
+            (
+                PyArray1::from_slice(py, p.states()),
+                PyArray1::from_slice(py, p.weights()),
+            )
         })
+    }
+
+    /// Start from an explicit posterior over states (weights normalised).
+    fn set_posterior(&mut self, states: &Bound<'_, PyAny>, weights: Vec<f64>) -> PyResult<()> {
+        let b = belief_of(self.game(), states)?;
+        let ids = arg_ids(states, "belief")?;
+        if ids.len() != b.len() {
+            return Err(Error::invalid("set_posterior(): a state is listed twice")).py();
+        }
+        let p = Posterior::new(ids.iter().map(|&q| q as u32).collect(), weights).py()?;
+        self.inner.set_posterior(p);
+        Ok(())
+    }
+
+    /// The risk ledger of the noisy rule as a dict, or None on an exact game.
+    #[getter]
+    fn ledger<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(l) = self.inner.ledger() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("decisions", l.decisions)?;
+        d.set_item("risk_bound", l.risk_bound)?;
+        d.set_item("risk_spent", l.risk_spent)?;
+        d.set_item("fallbacks", l.fallbacks)?;
+        d.set_item("waits", l.waits)?;
+        d.set_item("readings", l.readings)?;
+        Ok(Some(d))
+    }
+
+    /// The risk δ of the noisy rule (None on an exact game).
+    #[getter]
+    fn risk(&self) -> Option<f64> {
+        self.inner.noise().map(|n| n.risk)
+    }
+
+    /// Late answers awaited: (sensor index, physical steps since the query).
+    #[getter]
+    fn pending(&self) -> Vec<(u32, u64)> {
+        self.inner.pending()
     }
 
     /// Is this planner playing `game` (or a game differing from it only in sensors)?
@@ -370,6 +466,18 @@ impl Planner {
         )?;
         d.set_item("belief_states", PyArray1::from_vec(py, trace.belief_states))?;
         d.set_item("stopped", trace.stopped)?;
+        let answer: Vec<i64> = trace
+            .answer
+            .iter()
+            .map(|a| a.map_or(-1, i64::from))
+            .collect();
+        d.set_item("answer", PyArray1::from_vec(py, answer))?;
+        d.set_item("crash_steps", PyArray1::from_vec(py, trace.crash_steps))?;
+        d.set_item("risk_bound", trace.risk_bound)?;
+        d.set_item("risk_spent", trace.risk_spent)?;
+        d.set_item("late_answers", trace.late_answers)?;
+        d.set_item("waits", trace.waits)?;
+        d.set_item("noisy_fallbacks", trace.noisy_fallbacks)?;
         Ok(d)
     }
 }

@@ -210,6 +210,13 @@ impl Sensors {
         self.enable_key.as_ref().map_or(s, |k| k[s] as usize)
     }
 
+    /// The truth key of state `q` (the column of the sensors' truth masks and likelihood
+    /// tables that `q` reads).
+    #[inline]
+    pub fn truth_key_of(&self, q: u32) -> usize {
+        self.tkey(q)
+    }
+
     /// The error model of sensor `i` (`None`: perfect and instantaneous).
     #[inline]
     pub fn error(&self, i: usize) -> Option<&ErrorModel> {

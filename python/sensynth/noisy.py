@@ -1,0 +1,159 @@
+r"""Noisy and delayed sensors: error models, and the statistics of a run against its bound.
+
+A sensor's error model gives the distribution of its answer at each state: a false-positive
+rate (P(answer true | φ fails)) and a false-negative rate (P(answer false | φ holds)), or more
+generally a likelihood table of k answers per state; answers to repeated queries in the same
+state are independent. An answer may arrive ``delay`` physical steps after the query.
+
+On a game with such a sensor the planner keeps a posterior over its belief (the support stays
+exact: an answer removes only the states where its likelihood is 0) and acts with f_P on the
+credible set, the smallest set of the support holding 1 − δ of the posterior, sensing with
+f_S on it otherwise (see docs/noisy.md for the rule, its fallback and the guarantee: under
+the model, at most δ per decision of being unsafe for the true state, T·δ over T decisions).
+With every rate 0 and no delay the planner is the exact composite strategy, decision for
+decision.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .errors import InvalidArgumentError
+from .schema import suggest
+
+#: Default risk δ per decision.
+DEFAULT_RISK: float = _core.DEFAULT_RISK
+#: Default reading budget per decision.
+DEFAULT_READING_BUDGET: int = _core.DEFAULT_READING_BUDGET
+#: Largest delay, in physical steps.
+MAX_DELAY: int = _core.MAX_DELAY
+
+
+@dataclass(frozen=True)
+class ErrorModel:
+    """One sensor's error model.
+
+    Attributes:
+        false_positive: P(answer true | the formula fails), in [0, 1).
+        false_negative: P(answer false | the formula holds), in [0, 1); the two sum below 1.
+        delay: Physical steps between the query and its answer.
+        likelihood: Instead of the rates, a (states × k) table: P(answer j | state q) (rows
+            sum to 1; states that read the same truth key share a row).
+    """
+
+    false_positive: float = 0.0
+    false_negative: float = 0.0
+    delay: int = 0
+    likelihood: np.ndarray | None = None
+
+    def as_core(self) -> dict[str, Any]:
+        """The dict the core reads."""
+        for what, v in (
+            ("false_positive", self.false_positive),
+            ("false_negative", self.false_negative),
+        ):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise InvalidArgumentError(f"{what}: expected a number, got {v!r}")
+        if isinstance(self.delay, bool) or not isinstance(self.delay, (int, np.integer)):
+            raise InvalidArgumentError(f"delay: expected an integer, got {self.delay!r}")
+        if not 0 <= self.delay <= MAX_DELAY:
+            raise InvalidArgumentError(f"delay {self.delay} is not in [0, {MAX_DELAY}]")
+        table = None
+        if self.likelihood is not None:
+            table = np.ascontiguousarray(self.likelihood, dtype=np.float64)
+        return {
+            "false_positive": float(self.false_positive),
+            "false_negative": float(self.false_negative),
+            "delay": int(self.delay),
+            "likelihood": table,
+        }
+
+    @property
+    def is_exact(self) -> bool:
+        """Perfect and instantaneous?"""
+        return (
+            self.likelihood is None
+            and self.false_positive == 0
+            and self.false_negative == 0
+            and self.delay == 0
+        )
+
+
+def _model(v: ErrorModel | Mapping[str, Any], base: ErrorModel, name: str) -> ErrorModel:
+    if isinstance(v, ErrorModel):
+        return v
+    if not isinstance(v, Mapping):
+        raise InvalidArgumentError(
+            f"sensor {name!r}: expected an ErrorModel or a mapping, got {type(v).__name__}"
+        )
+    known = ("false_positive", "false_negative", "delay", "likelihood")
+    for k in v:
+        if k not in known:
+            raise InvalidArgumentError(
+                f"sensor {name!r}: unknown key {k!r}" + suggest(str(k), known)
+            )
+    return ErrorModel(
+        false_positive=v.get("false_positive", base.false_positive),
+        false_negative=v.get("false_negative", base.false_negative),
+        delay=v.get("delay", base.delay),
+        likelihood=v.get("likelihood", base.likelihood),
+    )
+
+
+def error_models(
+    sensor_names: list[str],
+    *,
+    false_positive: float = 0.0,
+    false_negative: float = 0.0,
+    delay: int = 0,
+    overrides: Mapping[str, ErrorModel | Mapping[str, Any]] | None = None,
+) -> list[ErrorModel]:
+    """One error model per sensor: the defaults, with per-sensor overrides by name.
+
+    Raises:
+        InvalidArgumentError: An override names an unknown sensor (with a did-you-mean).
+    """
+    base = ErrorModel(false_positive, false_negative, delay)
+    out = {n: base for n in sensor_names}
+    for name, v in (overrides or {}).items():
+        if name not in out:
+            raise InvalidArgumentError(
+                f"unknown sensor {name!r} in the error overrides"
+                + suggest(str(name), sensor_names[:50])
+            )
+        out[name] = _model(v, base, name)
+    return [out[n] for n in sensor_names]
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (95% by default)."""
+    if trials <= 0:
+        return 0.0, 1.0
+    p = successes / trials
+    d = 1 + z * z / trials
+    c = (p + z * z / (2 * trials)) / d
+    h = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def crash_rate(crashes: int, steps: int, *, per: int = 1000) -> tuple[float, float, float]:
+    """Crashes per ``per`` steps with its 95% Wilson interval: (rate, low, high)."""
+    lo, hi = wilson_interval(crashes, steps)
+    return (per * crashes / steps if steps else 0.0), per * lo, per * hi
+
+
+__all__ = [
+    "DEFAULT_READING_BUDGET",
+    "DEFAULT_RISK",
+    "MAX_DELAY",
+    "ErrorModel",
+    "crash_rate",
+    "error_models",
+    "wilson_interval",
+]
