@@ -81,6 +81,9 @@ pub enum SensingAnswer {
     },
 }
 
+/// A posterior as (states, weights) arrays.
+type PosteriorArrays<'py> = (Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<f64>>);
+
 /// The online planner (core object; use `sensynth.Planner`).
 #[pyclass(module = "sensynth._core")]
 pub struct Planner {
@@ -225,7 +228,7 @@ impl Planner {
     fn posterior<'py>(
         &self,
         py: Python<'py>,
-    ) -> Option<(Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> Option<PosteriorArrays<'py>> {
         self.inner.posterior().map(|p| {
             (
                 PyArray1::from_slice(py, p.states()),
