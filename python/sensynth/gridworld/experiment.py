@@ -57,6 +57,9 @@ SIMULATION_FIGURES = (
     "p99_decision_us",
     "dead_ends",
     "crashes",
+    "risk_bound",
+    "readings",
+    "late_answers",
     "fallback_actions",
     "max_sensing_depth",
     "stopped",
@@ -77,6 +80,7 @@ def paper_applies(scenario: Scenario) -> bool:
         and scenario.task == ref.task
         and (scenario.steps, scenario.seed, scenario.mode, scenario.env)
         == (ref.steps, ref.seed, ref.mode, ref.env)
+        and scenario.noise.is_exact
     )
 
 
@@ -179,6 +183,9 @@ class ExperimentResult:
             "p99_decision_us": s["p99_decision_us"] if s["steps"] else None,
             "dead_ends": s["dead_ends"],
             "crashes": self.crashes(),
+            "risk_bound": s["risk_bound"],
+            "readings": s["readings"],
+            "late_answers": s["late_answers"],
             "fallback_actions": s["fallback_actions"],
             "max_sensing_depth": s["max_sensing_depth"],
             "stopped": s["stopped"],
@@ -244,6 +251,8 @@ def run(
             env=environment_for(scenario, game),
             record_beliefs=record_beliefs,
             planner=planner,
+            risk=scenario.risk,
+            reading_budget=scenario.reading_budget,
         )
     return ExperimentResult(scenario, game, solution, sim, t1 - t0, t2 - t1)
 

@@ -3,8 +3,11 @@
 A scenario file has the tables ``[grid]`` (``width``, ``height``, ``obstacles``, or a ``map``
 file with an optional ``cell`` merge factor, see :mod:`.maps`), ``[robot]``
 (``start``), ``[regions]`` (name = cells), ``[[wumpus]]`` (``region``, ``start`` = cells or
-``"unknown"``, ``can_stay``), ``[sensors]`` (``cells`` = ``"all"`` or cells, ``radius``),
-``[task]`` (``ltl``) and ``[run]`` (``steps``, ``seed``, ``mode``, ``env``). Cells are
+``"unknown"``, ``can_stay``), ``[sensors]`` (``cells`` = ``"all"`` or cells, ``radius``,
+and the error model: ``false_positive``, ``false_negative``, ``delay``, with per-sensor
+``[sensors.overrides]`` ``smell_x_y = { false_positive = ..., delay = ... }``),
+``[task]`` (``ltl``) and ``[run]`` (``steps``, ``seed``, ``mode``, ``env``, ``risk``,
+``reading_budget``). Cells are
 ``[x, y]`` lists, or ``{ rect = [x0, y0, x1, y1] }`` (inclusive) with optional
 ``border = true`` (only the rectangle's border) and ``exclude = [[x, y], ...]``. See
 ``scenarios/wumpus7.toml``, the default, and ``docs/scenarios.md`` for every key, its type,
@@ -48,6 +51,7 @@ from pydantic import (
     Field,
     PlainValidator,
     StrictBool,
+    StrictFloat,
     StrictInt,
     StrictStr,
     Tag,
@@ -85,7 +89,12 @@ Mode = Literal["paper", "rank", "greedy"]
 Env = Literal["uniform", "adversarial"]
 MODES: tuple[str, ...] = get_args(Mode)
 ENVS: tuple[str, ...] = get_args(Env)
-_RUN_OPTIONS = frozenset({"steps", "seed", "mode", "env"})
+_RUN_OPTIONS = frozenset({"steps", "seed", "mode", "env", "risk", "reading_budget"})
+#: Most physical steps a sensor answer may be late (the core's limit).
+MAX_DELAY = 64
+#: Default risk δ per decision of the noisy rule and its reading budget (the core's).
+DEFAULT_RISK = 1e-3
+DEFAULT_READING_BUDGET = 64
 DEFAULT_TASK = "GF(r1 & F(r2 & F r3)) & G !crash"
 #: Largest scenario file read (a hand-written scenario is a few KiB).
 MAX_FILE_BYTES = 2**24
@@ -197,10 +206,66 @@ class _WumpusDoc(BaseModel):
     can_stay: StrictBool = False
 
 
+Rate = Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]
+Delay = Annotated[StrictInt, Field(ge=0, le=MAX_DELAY)]
+
+
+class _SensorErrorDoc(BaseModel):
+    model_config = _FORBID
+    false_positive: Rate | None = None
+    false_negative: Rate | None = None
+    delay: Delay | None = None
+
+
 class _SensorsDoc(BaseModel):
     model_config = _FORBID
     cells: SensorCells = "all"
     radius: Annotated[StrictInt, Field(ge=0)] | None = None
+    false_positive: Rate = 0.0
+    false_negative: Rate = 0.0
+    delay: Delay = 0
+    overrides: dict[StrictStr, _SensorErrorDoc] = Field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """The sensors' error model of a scenario: defaults and per-sensor overrides.
+
+    ``overrides`` holds (sensor name, false_positive, false_negative, delay), None where the
+    default applies.
+    """
+
+    false_positive: float = 0.0
+    false_negative: float = 0.0
+    delay: int = 0
+    overrides: tuple[tuple[str, float | None, float | None, int | None], ...] = ()
+
+    @property
+    def is_exact(self) -> bool:
+        """No noise and no delay anywhere?"""
+        rates = [(self.false_positive, self.false_negative, self.delay)] + [
+            (fp or 0, fn or 0, d or 0) for _, fp, fn, d in self.overrides
+        ]
+        return all(r == (0, 0, 0) for r in rates)
+
+    def apply(self, game: Game) -> Game:
+        """The game with these error models (the game itself when exact)."""
+        if self.is_exact:
+            return game
+        overrides = {
+            name: {
+                k: v
+                for k, v in (("false_positive", fp), ("false_negative", fn), ("delay", d))
+                if v is not None
+            }
+            for name, fp, fn, d in self.overrides
+        }
+        return game.with_sensor_errors(
+            false_positive=self.false_positive,
+            false_negative=self.false_negative,
+            delay=self.delay,
+            overrides=overrides,
+        )
 
 
 class _TaskDoc(BaseModel):
@@ -214,6 +279,8 @@ class _RunDoc(BaseModel):
     seed: Annotated[StrictInt, Field(ge=0, lt=2**64)] = 0
     mode: Mode = "paper"
     env: Env = "uniform"
+    risk: Rate = DEFAULT_RISK
+    reading_budget: Annotated[StrictInt, Field(ge=1, lt=2**32)] = DEFAULT_READING_BUDGET
 
 
 class _ScenarioDoc(BaseModel):
@@ -239,6 +306,7 @@ _TABLES: dict[tuple[str, ...], type[BaseModel]] = {
     ("robot",): _RobotDoc,
     ("wumpus",): _WumpusDoc,
     ("sensors",): _SensorsDoc,
+    ("sensors", "overrides"): _SensorErrorDoc,
     ("task",): _TaskDoc,
     ("run",): _RunDoc,
 }
@@ -384,7 +452,10 @@ def _clean_loc(loc: Sequence[str | int]) -> tuple[Key, bool]:
 def _known_keys(parent: Key, in_rect: bool) -> list[str]:
     if in_rect:
         return list(_RectDoc.model_fields)
-    model = _TABLES.get(tuple(k for k in parent if isinstance(k, str)))
+    path = tuple(k for k in parent if isinstance(k, str))
+    if path[:2] == ("sensors", "overrides") and len(path) == 3:
+        path = path[:2]  # a sensor's table of overrides
+    model = _TABLES.get(path)
     return list(model.model_fields) if model is not None else []
 
 
@@ -684,6 +755,51 @@ def _build(doc: _ScenarioDoc, where: _Where) -> Gridworld:
     return Gridworld(**fields)
 
 
+def _noise(doc: _ScenarioDoc, world: Gridworld, where: _Where) -> SensorNoise:
+    """The sensors' error model, checked against the world's sensors.
+
+    Override names must be sensors of the world, and each sensor's rates sum below 1 (at 1
+    an answer says nothing, above it inverts).
+    """
+    sd = doc.sensors
+    names = [f"smell_{x}_{y}" for x, y in world.sensor_list]
+    known = set(names)
+    overrides = []
+    for name, o in sd.overrides.items():
+        key: Key = ("sensors", "overrides", name)
+        if name not in known:
+            raise where.error(
+                ModelError, key, f"unknown sensor {name!r}" + suggest(name, names[:50])
+            )
+        overrides.append(
+            (
+                name,
+                None if o.false_positive is None else float(o.false_positive),
+                None if o.false_negative is None else float(o.false_negative),
+                o.delay,
+            )
+        )
+        fp = sd.false_positive if o.false_positive is None else o.false_positive
+        fn = sd.false_negative if o.false_negative is None else o.false_negative
+        if fp + fn >= 1:
+            raise where.error(
+                ModelError,
+                key,
+                f"false_positive + false_negative = {fp + fn} must be below 1 "
+                "(at 1 the answer says nothing, above it inverts the truth)",
+            )
+    if sd.false_positive + sd.false_negative >= 1:
+        raise where.error(
+            ModelError,
+            ("sensors", "false_positive"),
+            f"false_positive + false_negative = {sd.false_positive + sd.false_negative} must "
+            "be below 1 (at 1 the answer says nothing, above it inverts the truth)",
+        )
+    return SensorNoise(
+        float(sd.false_positive), float(sd.false_negative), sd.delay, tuple(overrides)
+    )
+
+
 def _toml_str(s: str) -> str:
     out = []
     for ch in s:
@@ -712,12 +828,22 @@ class Scenario:
     mode: str = "paper"
     env: str = "uniform"
     source: str | None = None
+    risk: float = DEFAULT_RISK
+    reading_budget: int = DEFAULT_READING_BUDGET
+    noise: SensorNoise = SensorNoise()
 
     def __post_init__(self) -> None:
         where = _Where(self.source)
         try:
             _RunDoc.model_validate(
-                dict(steps=self.steps, seed=self.seed, mode=self.mode, env=self.env)
+                dict(
+                    steps=self.steps,
+                    seed=self.seed,
+                    mode=self.mode,
+                    env=self.env,
+                    risk=self.risk,
+                    reading_budget=self.reading_budget,
+                )
             )
         except ValidationError as e:
             raise _schema_error(e, where, ("run",)) from None
@@ -761,6 +887,7 @@ class Scenario:
         _check_declared(doc, where)
         _check_lists(doc, where)
         world = _build(doc, where)
+        noise = _noise(doc, world, where)
         problem = _task_problem(doc.task.ltl, world.regions)
         if problem is not None:
             raise where.error(SpecError, ("task", "ltl"), problem)
@@ -773,6 +900,9 @@ class Scenario:
             seed=doc.run.seed,
             mode=doc.run.mode,
             env=doc.run.env,
+            risk=float(doc.run.risk),
+            reading_budget=doc.run.reading_budget,
+            noise=noise,
             source=where.source,
         )
 
@@ -792,9 +922,28 @@ class Scenario:
         out += ["", "[sensors]", f"cells = {cells}"]
         if w.sensing_radius is not None:
             out.append(f"radius = {w.sensing_radius}")
+        n = self.noise
+        if n != SensorNoise():
+            out += [
+                f"false_positive = {n.false_positive!r}",
+                f"false_negative = {n.false_negative!r}",
+            ]
+            out.append(f"delay = {n.delay}")
+        if n.overrides:
+            out += ["", "[sensors.overrides]"]
+            for name, fp, fn, d in n.overrides:
+                parts = [
+                    f"{k} = {v!r}"
+                    for k, v in (("false_positive", fp), ("false_negative", fn), ("delay", d))
+                    if v is not None
+                ]
+                out.append(f"{_toml_str(name)} = {{ {', '.join(parts)} }}")
         out += ["", "[task]", f"ltl = {_toml_str(self.task)}", "", "[run]"]
         out += [f"steps = {self.steps}", f"seed = {self.seed}"]
-        out += [f"mode = {_toml_str(self.mode)}", f"env = {_toml_str(self.env)}", ""]
+        out += [f"mode = {_toml_str(self.mode)}", f"env = {_toml_str(self.env)}"]
+        if (self.risk, self.reading_budget) != (DEFAULT_RISK, DEFAULT_READING_BUDGET):
+            out += [f"risk = {self.risk!r}", f"reading_budget = {self.reading_budget}"]
+        out.append("")
         return "\n".join(out)
 
     @classmethod
@@ -895,7 +1044,8 @@ class Scenario:
     def game(self, *, max_states: int | None = None, max_memory: int | None = None) -> Game:
         """The product game with the task, within the state and memory budgets (bytes)."""
         arena = self.arena(max_memory=max_memory)
-        return product(arena, self.task, max_states=max_states, max_memory=max_memory)
+        game = product(arena, self.task, max_states=max_states, max_memory=max_memory)
+        return self.noise.apply(game)
 
     def solve(self) -> tuple[Game, Solution]:
         """Build and solve the product game."""
@@ -912,6 +1062,7 @@ __all__ = [
     "MODES",
     "RESERVED_NAMES",
     "Scenario",
+    "SensorNoise",
     "find_line",
     "key_path",
 ]
