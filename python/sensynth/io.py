@@ -40,6 +40,7 @@ from pydantic import (
     Field,
     PlainValidator,
     StrictBool,
+    StrictFloat,
     StrictInt,
     StrictStr,
     ValidationError,
@@ -128,6 +129,9 @@ class _Sensor(TypedDict):
     name: StrictStr
     true: NotRequired[StateIds]
     enabled: NotRequired[StateIds]
+    false_positive: NotRequired[Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]]
+    false_negative: NotRequired[Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]]
+    delay: NotRequired[Annotated[StrictInt, Field(ge=0, le=64)]]
 
 
 class _HeaderDoc(BaseModel):
@@ -736,11 +740,20 @@ def load(path: str | Path, *, max_states: int | None = None, max_memory: int | N
             return product(arena, spec, max_states=max_states, max_memory=max_memory)
     assert isinstance(doc, _GameDoc)
     with _in_file(where):
-        return Game.explicit(
+        game = Game.explicit(
             **_model_args(doc, edges),
             accepting=np.array([s.get("accepting", False) for s in doc.states], dtype=bool),
             doomed=np.array([s.get("doomed", False) for s in doc.states], dtype=bool),
         )
+    noisy = {
+        s["name"]: {k: s[k] for k in ("false_positive", "false_negative", "delay") if k in s}  # type: ignore[literal-required]
+        for s in doc.sensors
+        if any(k in s for k in ("false_positive", "false_negative", "delay"))
+    }
+    if noisy:
+        with _in_file(where, "sensors"):
+            game = game.with_sensor_errors(overrides=noisy)
+    return game
 
 
 # -- writing --------------------------------------------------------------------------------------
@@ -776,6 +789,15 @@ def game_to_dict(game: Game) -> dict[str, Any]:
         if not en.all():
             entry["enabled"] = np.flatnonzero(en).tolist()
         sensors.append(entry)
+    for entry, err in zip(sensors, game.sensor_errors, strict=False):
+        if err["table"] is not None:
+            raise InvalidArgumentError(
+                f"save(): sensor {entry['name']!r} has a likelihood table, which the JSON "
+                "format does not hold (rates and delays only)"
+            )
+        for k in ("false_positive", "false_negative", "delay"):
+            if err[k]:
+                entry[k] = err[k]
     return {
         "format": FORMAT,
         "version": VERSION,

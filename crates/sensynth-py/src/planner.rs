@@ -225,10 +225,7 @@ impl Planner {
 
     /// The posterior (states, weights), or None on an exact game or before reset.
     #[getter]
-    fn posterior<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> Option<PosteriorArrays<'py>> {
+    fn posterior<'py>(&self, py: Python<'py>) -> Option<PosteriorArrays<'py>> {
         self.inner.posterior().map(|p| {
             (
                 PyArray1::from_slice(py, p.states()),
