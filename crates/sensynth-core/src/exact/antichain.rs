@@ -294,15 +294,24 @@ fn conjunct_antichain(
     out
 }
 
-fn meet(a: &[Elem], b: &[Elem]) -> Vec<Elem> {
+/// The pairwise intersections of `a` and `b`, maximal elements kept; None when a budget
+/// ran out (checked every few thousand pairs: one meet of large antichains can take long).
+fn meet(a: &[Elem], b: &[Elem], budget: &mut Budget<'_>) -> Option<Vec<Elem>> {
     let mut out = Vec::new();
+    let mut pairs = 0u32;
     for x in a {
         for y in b {
             let e: Elem = x.iter().zip(y.iter()).map(|(p, q)| p & q).collect();
             insert(&mut out, e);
+            pairs = pairs.wrapping_add(1);
+            if pairs % 4096 == 0
+                && !budget.tick("sure winning (antichains)", 0, out.len() as u64)
+            {
+                return None;
+            }
         }
     }
-    out
+    Some(out)
 }
 
 /// The solved fixpoint: Z* and the layers Y₀ ⊆ Y₁ ⊆ … ⊆ Y* of its last inner iteration.
@@ -430,7 +439,7 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<Antichain
                         largest = largest.max(a.len() as u64);
                         acc = Some(match acc {
                             None => a,
-                            Some(prev) => meet(&prev, &a),
+                            Some(prev) => meet(&prev, &a, budget)?,
                         });
                         largest = largest.max(acc.as_ref().map_or(0, |v| v.len() as u64));
                         if !budget.tick("sure winning (antichains)", 0, largest) {
