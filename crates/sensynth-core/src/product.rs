@@ -12,6 +12,7 @@
 
 use crate::automaton::Dba;
 use crate::error::{Error, Result};
+use crate::game::implicit::{ProductView, RankWord};
 use crate::game::{Arena, Game, Origin, Player, TurnGraph};
 use crate::stateset::StateSet;
 use std::sync::Arc;
@@ -36,6 +37,50 @@ pub fn letters(arena: &Arena, dba: &Dba) -> Result<Vec<u32>> {
 /// owner, observation, provenance and sensing keys), used for the memory budget.
 pub fn estimated_bytes(n: u64, m: u64) -> u64 {
     m * 12 + n * 29
+}
+
+/// Bytes of an implicit product with `n` states, `m` edges over `pairs` pairs (S × H): row
+/// offsets, owner, observation, provenance and sensing keys per state, the automaton state
+/// again as a byte, a ranked bitset over the pairs, and one block entry per 64 edges. The
+/// arena's reverse index is counted with the arena.
+pub fn estimated_bytes_implicit(n: u64, m: u64, pairs: u64) -> u64 {
+    n * 22 + pairs / 4 + m / 16
+}
+
+/// How the product stores its edges.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ProductMode {
+    /// Explicit below [`IMPLICIT_MIN_EDGES`] edges, implicit from there on (when the
+    /// automaton has at most 256 states). Overridden by the environment variable
+    /// `SENSYNTH_PRODUCT` = `explicit` | `implicit` | `auto` (for tests and benchmarks).
+    Auto,
+    /// The edge arrays and the reverse index stored (fastest per edge; 16 bytes per edge).
+    Explicit,
+    /// Edges computed from the arena and the automaton (see [`crate::game::implicit`]);
+    /// falls back to explicit for an automaton of more than 256 states.
+    Implicit,
+}
+
+/// Products with fewer edges than this are explicit under [`ProductMode::Auto`]: below it
+/// the explicit arrays are cheap to build and a solve on them is faster (measured in
+/// docs/scale.md).
+pub const IMPLICIT_MIN_EDGES: u64 = 1 << 23;
+
+impl ProductMode {
+    /// The mode for a product of `num_edges` edges over an automaton of `nh` states.
+    fn implicit(self, num_edges: u64, nh: usize) -> bool {
+        let mode = match (self, std::env::var("SENSYNTH_PRODUCT").as_deref()) {
+            (ProductMode::Auto, Ok("explicit")) => ProductMode::Explicit,
+            (ProductMode::Auto, Ok("implicit")) => ProductMode::Implicit,
+            (m, _) => m,
+        };
+        nh <= 256
+            && match mode {
+                ProductMode::Explicit => false,
+                ProductMode::Implicit => true,
+                ProductMode::Auto => num_edges >= IMPLICIT_MIN_EDGES,
+            }
+    }
 }
 
 /// `input.map(f)`, split over the available cores.
@@ -154,6 +199,18 @@ pub fn product(
     max_states: Option<u64>,
     max_bytes: Option<u64>,
 ) -> Result<Game> {
+    product_with(arena, dba, max_states, max_bytes, ProductMode::Auto)
+}
+
+/// [`product`] with its edges stored as `mode` says. Both representations give the same
+/// game: the same states, ids, edges in the same order, F and doomed states.
+pub fn product_with(
+    arena: &Arc<Arena>,
+    dba: &Dba,
+    max_states: Option<u64>,
+    max_bytes: Option<u64>,
+    mode: ProductMode,
+) -> Result<Game> {
     let letter = letters(arena, dba)?;
     let sink = dba.rejecting_sinks();
     let g = &arena.graph;
@@ -174,8 +231,13 @@ pub fn product(
     }
     let (seen, count, num_edges) =
         reachable_pairs(g, dba, &sink, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
+    let implicit = mode.implicit(num_edges, nh);
     if let Some(limit) = max_bytes {
-        let need = estimated_bytes(count, num_edges);
+        let need = if implicit {
+            estimated_bytes_implicit(count, num_edges, num_pairs as u64)
+        } else {
+            estimated_bytes(count, num_edges)
+        };
         if need > limit {
             return Err(Error::MemoryBudget {
                 what: format!("the product game ({count} states, {num_edges} edges)"),
@@ -223,8 +285,99 @@ pub fn product(
             offsets.push(off);
         }
     }
-    // Pass 4: the rows, in parallel over chunks of ids with about equal numbers of edges.
     let m = off as usize;
+    let arena_state = Arc::new(arena_state);
+    let csr = if implicit {
+        let ranked: Vec<RankWord> = seen
+            .iter()
+            .zip(&base)
+            .map(|(&bits, &base)| RankWord { bits, base })
+            .collect();
+        let small: Vec<u8> = dba_state.iter().map(|&h| h as u8).collect();
+        let view = ProductView::new(
+            arena.clone(),
+            dba,
+            &letter,
+            sink.clone(),
+            ranked,
+            arena_state.clone(),
+            small,
+            &offsets,
+        );
+        crate::game::Csr::implicit(offsets, Arc::new(view))
+    } else {
+        rows(
+            g,
+            dba,
+            &letter,
+            &sink,
+            &arena_state,
+            &dba_state,
+            offsets,
+            m,
+            &id_of,
+        )
+    };
+    let mut initial: Vec<u32> = initial_pairs.iter().map(|&p| id_of(p)).collect();
+    drop(base);
+    drop(seen);
+    let owner = par_map(&arena_state, Player::System, |s| g.owner[s as usize]);
+    let obs = par_map(&arena_state, 0, |s| g.obs[s as usize]);
+    let mut accepting = StateSet::new(arena_state.len());
+    let mut doomed = StateSet::new(arena_state.len());
+    for (q, &h) in dba_state.iter().enumerate() {
+        if dba.is_accepting(h) {
+            accepting.insert(q);
+        }
+        if sink[h as usize] {
+            doomed.insert(q);
+        }
+    }
+    initial.sort_unstable();
+    initial.dedup();
+    let graph = TurnGraph {
+        owner,
+        obs,
+        initial,
+        graph: csr,
+        sys_actions: g.sys_actions.clone(),
+        env_actions: g.env_actions.clone(),
+    };
+    let sensors = arena.sensors.lift(arena_state.clone());
+    let rev = graph.graph.reverse();
+    Ok(Game {
+        graph: Arc::new(graph),
+        rev: Arc::new(rev),
+        accepting,
+        origin: Some(Origin {
+            arena: arena.clone(),
+            arena_state,
+            dba_state,
+            num_dba_states: nh,
+        }),
+        sensors,
+        doomed,
+        predicates: Default::default(),
+        state_names: None,
+    })
+}
+
+/// Pass 4 of an explicit product: the rows, in parallel over chunks of ids with about equal
+/// numbers of edges, reading the arena's CSR sequentially.
+#[allow(clippy::too_many_arguments)]
+fn rows(
+    g: &TurnGraph,
+    dba: &Dba,
+    letter: &[u32],
+    sink: &[bool],
+    arena_state: &[u32],
+    dba_state: &[u32],
+    offsets: Vec<u32>,
+    m: usize,
+    id_of: &(impl Fn(u64) -> u32 + Sync),
+) -> crate::game::Csr {
+    let n = arena_state.len();
+    let nh = dba.num_states();
     let mut action = vec![0u32; m];
     let mut dst = vec![0u32; m];
     let threads = crate::parallel::threads();
@@ -264,48 +417,172 @@ pub fn product(
             });
         }
     });
-    let csr = crate::game::Csr::from_parts(offsets, action, dst);
-    let mut initial: Vec<u32> = initial_pairs.iter().map(|&p| id_of(p)).collect();
-    drop(base);
-    drop(seen);
-    let owner = par_map(&arena_state, Player::System, |s| g.owner[s as usize]);
-    let obs = par_map(&arena_state, 0, |s| g.obs[s as usize]);
-    let mut accepting = StateSet::new(arena_state.len());
-    let mut doomed = StateSet::new(arena_state.len());
-    for (q, &h) in dba_state.iter().enumerate() {
-        if dba.is_accepting(h) {
-            accepting.insert(q);
+    crate::game::Csr::from_parts(offsets, action, dst)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The implicit product against the explicit one on seeded random arenas and automata:
+    //! the same edges, predecessor lists, serialized form and solution (Win₁, ranks, WS,
+    //! allow), each solution checked by the independent verifier.
+    use super::*;
+    use crate::game::Sensors;
+    use crate::solve::{solve_buchi, Solution};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_arena(rng: &mut ChaCha8Rng, n: usize, props: usize) -> Arc<Arena> {
+        let owner: Vec<Player> = (0..n)
+            .map(|_| {
+                if rng.random_bool(0.5) {
+                    Player::System
+                } else {
+                    Player::Environment
+                }
+            })
+            .collect();
+        let (mut src, mut act, mut dst) = (vec![], vec![], vec![]);
+        for q in 0..n as u32 {
+            for a in 0..4 {
+                if rng.random_bool(0.6) {
+                    src.push(q);
+                    act.push(a);
+                    dst.push(rng.random_range(0..n as u32));
+                }
+            }
         }
-        if sink[h as usize] {
-            doomed.insert(q);
+        let obs = owner.iter().map(|&p| p as u32).collect();
+        let initial: Vec<u32> = (0..rng.random_range(1..4))
+            .map(|_| rng.random_range(0..n as u32))
+            .collect();
+        let names = |p: &str| (0..4).map(|i| format!("{p}{i}")).collect();
+        let tg = TurnGraph::new(
+            owner,
+            obs,
+            &initial,
+            &src,
+            &act,
+            &dst,
+            names("a"),
+            names("e"),
+        )
+        .unwrap();
+        let masks = (0..props)
+            .map(|i| {
+                let m: Vec<bool> = (0..n).map(|_| rng.random_bool(0.4)).collect();
+                (format!("p{i}"), StateSet::from_bools(&m))
+            })
+            .collect();
+        Arc::new(Arena::new(tg, masks, Sensors::none(n)).unwrap())
+    }
+
+    /// A random complete DBA over `props` propositions, with a rejecting sink sometimes.
+    fn random_dba(rng: &mut ChaCha8Rng, props: usize) -> Dba {
+        let h = rng.random_range(1..6usize);
+        let sink = rng.random_bool(0.5);
+        let nh = h + sink as usize;
+        let mut delta = Vec::new();
+        for q in 0..nh {
+            for _ in 0..1usize << props {
+                delta.push(if sink && q == h {
+                    h as u32
+                } else {
+                    rng.random_range(0..nh as u32)
+                });
+            }
+        }
+        let accepting = (0..nh).map(|q| q < h && rng.random_bool(0.5)).collect();
+        Dba::new(
+            (0..props).map(|i| format!("p{i}")).collect(),
+            0,
+            accepting,
+            delta,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn implicit_product_is_the_explicit_product() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        for round in 0..300 {
+            let n = 1 + round % 60 + (round / 100) * 400;
+            let props = rng.random_range(0..4);
+            let arena = random_arena(&mut rng, n, props);
+            let dba = random_dba(&mut rng, props);
+            let ex = product_with(&arena, &dba, None, None, ProductMode::Explicit).unwrap();
+            let im = product_with(&arena, &dba, None, None, ProductMode::Implicit).unwrap();
+            assert!(!ex.graph.graph.is_implicit() && im.graph.graph.is_implicit());
+            let (ge, gi) = (&ex.graph.graph, &im.graph.graph);
+            assert_eq!(ex.num_states(), im.num_states());
+            assert_eq!(ge.offsets(), gi.offsets());
+            for q in 0..ex.num_states() as u32 {
+                let a: Vec<_> = ge.out(q).collect();
+                let b: Vec<_> = gi.out(q).collect();
+                assert_eq!(a, b, "round {round}: row {q}");
+                for &(e, act, d) in &b {
+                    assert_eq!((gi.action(e), gi.dst(e)), (act, d));
+                    assert_eq!(gi.successor(q, act), Some(d));
+                }
+                assert_eq!(gi.successor(q, 99), None);
+                assert_eq!(ex.rev.preds_of(q), im.rev.preds_of(q), "round {round}: {q}");
+            }
+            assert_eq!(ge.actions(), gi.actions());
+            assert_eq!(ge.targets(), gi.targets());
+            assert_eq!(ex.fingerprint(), im.fingerprint());
+            assert_eq!(ex.accepting, im.accepting);
+            assert_eq!(ex.doomed, im.doomed);
+            assert_eq!(ex.graph.initial, im.graph.initial);
+            let (se, si) = (solve_buchi(&Arc::new(ex)), solve_buchi(&Arc::new(im)));
+            assert_eq!(se.win, si.win, "round {round}");
+            assert_eq!(se.allowed, si.allowed);
+            assert_eq!(se.num_layers, si.num_layers);
+            for q in 0..se.num_states() as u32 {
+                assert_eq!(se.rank(q), si.rank(q));
+                assert_eq!(se.strategy(q), si.strategy(q));
+            }
+            crate::certificate::check_solution(&si).unwrap();
+            if round % 50 == 0 {
+                let back = Solution::from_bytes(&si.to_bytes()).unwrap();
+                assert!(!back.game().graph.graph.is_implicit());
+                assert_eq!(back.game().fingerprint(), si.game().fingerprint());
+                assert_eq!(back.win, si.win);
+            }
         }
     }
-    initial.sort_unstable();
-    initial.dedup();
-    let graph = TurnGraph {
-        owner,
-        obs,
-        initial,
-        graph: csr,
-        sys_actions: g.sys_actions.clone(),
-        env_actions: g.env_actions.clone(),
-    };
-    let arena_state = Arc::new(arena_state);
-    let sensors = arena.sensors.lift(arena_state.clone());
-    let rev = graph.graph.reverse();
-    Ok(Game {
-        graph: Arc::new(graph),
-        rev: Arc::new(rev),
-        accepting,
-        origin: Some(Origin {
-            arena: arena.clone(),
-            arena_state,
-            dba_state,
-            num_dba_states: nh,
-        }),
-        sensors,
-        doomed,
-        predicates: Default::default(),
-        state_names: None,
-    })
+
+    #[test]
+    fn parallel_implicit_attractors_match_the_explicit_ones() {
+        use crate::solve::attractor::{attract_with, Workspace};
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        for _ in 0..20 {
+            let arena = random_arena(&mut rng, 3000, 2);
+            let dba = random_dba(&mut rng, 2);
+            let ex = product_with(&arena, &dba, None, None, ProductMode::Explicit).unwrap();
+            let im = product_with(&arena, &dba, None, None, ProductMode::Implicit).unwrap();
+            let n = ex.num_states();
+            let t =
+                StateSet::from_bools(&(0..n).map(|_| rng.random_bool(0.05)).collect::<Vec<_>>());
+            let d = StateSet::from_bools(&(0..n).map(|_| rng.random_bool(0.9)).collect::<Vec<_>>());
+            for player in [Player::System, Player::Environment] {
+                let run = |g: &Game, threads| {
+                    let (mut ws, mut set, mut layer) =
+                        (Workspace::default(), StateSet::new(0), vec![]);
+                    attract_with(
+                        g,
+                        player,
+                        &t,
+                        &d,
+                        &mut ws,
+                        &mut set,
+                        Some(&mut layer),
+                        false,
+                        threads,
+                        1,
+                    );
+                    (set, layer)
+                };
+                assert_eq!(run(&ex, 1), run(&im, 4));
+            }
+        }
+    }
 }

@@ -1,6 +1,15 @@
 //! Compressed sparse row storage of labelled edges, with a reverse index for attractors.
+//!
+//! Either representation of a graph answers the same queries (`edges`, `action`, `dst`,
+//! `out`, `successor`, `for_each_pred`): the explicit one stores the edge arrays; a product
+//! built implicitly ([`super::implicit::ProductView`]) stores only its row offsets and
+//! computes edges from its arena and automaton, materialising the arrays on demand
+//! (`actions()`, `targets()`, serialization) for exports.
 
+use super::implicit::ProductView;
 use crate::error::{Error, Result};
+use std::borrow::Cow;
+use std::sync::{Arc, OnceLock};
 
 /// The three parallel edge arrays must have one length.
 pub(crate) fn check_edge_arrays(src: &[u32], action: &[u32], dst: &[u32]) -> Result<()> {
@@ -20,20 +29,141 @@ pub(crate) fn check_edge_arrays(src: &[u32], action: &[u32], dst: &[u32]) -> Res
 }
 
 /// Forward edges in CSR form: the edges of state `q` are `offsets[q]..offsets[q+1]`, sorted by
-/// action id, with at most one edge per (state, action).
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+/// action id, with at most one edge per (state, action). An implicit product keeps only the
+/// offsets and computes each edge's action and target (see the module docs).
+#[derive(Clone, Debug, Default)]
 pub struct Csr {
     offsets: Vec<u32>,
     action: Vec<u32>,
     dst: Vec<u32>,
+    view: Option<Arc<ProductView>>,
+    /// The action and target arrays of an implicit graph, once asked for.
+    full: OnceLock<(Vec<u32>, Vec<u32>)>,
 }
 
-/// Predecessor lists: the sources of the edges entering `q` are `src[offsets[q]..offsets[q+1]]`.
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+/// Predecessor lists: the sources of the edges entering `q`, sorted by source, one per edge;
+/// stored as `src[offsets[q]..offsets[q+1]]`, or computed for an implicit product.
+#[derive(Clone, Debug, Default)]
 pub struct Reverse {
     offsets: Vec<u32>,
     src: Vec<u32>,
+    view: Option<Arc<ProductView>>,
 }
+
+/// The serialized form of both representations: the explicit arrays.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct CsrData<'a> {
+    offsets: Cow<'a, [u32]>,
+    action: Cow<'a, [u32]>,
+    dst: Cow<'a, [u32]>,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ReverseData<'a> {
+    offsets: Cow<'a, [u32]>,
+    src: Cow<'a, [u32]>,
+}
+
+impl serde::Serialize for Csr {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        CsrData {
+            offsets: Cow::Borrowed(&self.offsets),
+            action: Cow::Borrowed(self.actions()),
+            dst: Cow::Borrowed(self.targets()),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Csr {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Csr, D::Error> {
+        let c = CsrData::deserialize(d)?;
+        Ok(Csr::from_parts(
+            c.offsets.into_owned(),
+            c.action.into_owned(),
+            c.dst.into_owned(),
+        ))
+    }
+}
+
+impl serde::Serialize for Reverse {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match &self.view {
+            None => ReverseData {
+                offsets: Cow::Borrowed(&self.offsets),
+                src: Cow::Borrowed(&self.src),
+            }
+            .serialize(s),
+            Some(_) => {
+                let e = self.materialise();
+                ReverseData {
+                    offsets: Cow::Owned(e.offsets),
+                    src: Cow::Owned(e.src),
+                }
+                .serialize(s)
+            }
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Reverse {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Reverse, D::Error> {
+        let r = ReverseData::deserialize(d)?;
+        Ok(Reverse {
+            offsets: r.offsets.into_owned(),
+            src: r.src.into_owned(),
+            view: None,
+        })
+    }
+}
+
+/// The out-edges of one state as (edge id, action, target), for either representation.
+pub struct Out<'a> {
+    e: usize,
+    end: usize,
+    src: OutSrc<'a>,
+}
+
+enum OutSrc<'a> {
+    Explicit {
+        action: &'a [u32],
+        dst: &'a [u32],
+    },
+    Product {
+        view: &'a ProductView,
+        h: u32,
+        ae: usize,
+    },
+}
+
+impl Iterator for Out<'_> {
+    type Item = (usize, u32, u32);
+
+    #[inline]
+    fn next(&mut self) -> Option<(usize, u32, u32)> {
+        if self.e >= self.end {
+            return None;
+        }
+        let e = self.e;
+        self.e += 1;
+        match &mut self.src {
+            OutSrc::Explicit { action, dst } => Some((e, action[e], dst[e])),
+            OutSrc::Product { view, h, ae } => {
+                let (a, d) = view.row_target(*h, *ae);
+                *ae += 1;
+                Some((e, a, d))
+            }
+        }
+    }
+
+    #[inline]
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.end - self.e;
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for Out<'_> {}
 
 impl Csr {
     /// Build from parallel edge arrays. `action_name(state, action)` names an action for the
@@ -88,11 +218,7 @@ impl Csr {
             }
         }
         let (action, dst) = pairs.into_iter().unzip();
-        Ok(Csr {
-            offsets,
-            action,
-            dst,
-        })
+        Ok(Csr::from_parts(offsets, action, dst))
     }
 
     /// From parts already in CSR form (offsets of length n + 1, rows sorted by action).
@@ -102,7 +228,49 @@ impl Csr {
             offsets,
             action,
             dst,
+            view: None,
+            full: OnceLock::new(),
         }
+    }
+
+    /// An implicit graph: the row offsets and the view that computes the edges.
+    pub(crate) fn implicit(offsets: Vec<u32>, view: Arc<ProductView>) -> Csr {
+        Csr {
+            offsets,
+            action: Vec::new(),
+            dst: Vec::new(),
+            view: Some(view),
+            full: OnceLock::new(),
+        }
+    }
+
+    /// Is the graph computed on the fly (an implicit product)?
+    pub fn is_implicit(&self) -> bool {
+        self.view.is_some()
+    }
+
+    /// The same graph with its edge arrays stored.
+    pub fn materialise(&self) -> Csr {
+        Csr::from_parts(
+            self.offsets.clone(),
+            self.actions().to_vec(),
+            self.targets().to_vec(),
+        )
+    }
+
+    /// The action and target arrays of an implicit graph, computed once.
+    fn full(&self) -> &(Vec<u32>, Vec<u32>) {
+        self.full.get_or_init(|| {
+            let m = self.num_edges();
+            let (mut action, mut dst) = (Vec::with_capacity(m), Vec::with_capacity(m));
+            for q in 0..self.num_nodes() as u32 {
+                for (_, a, d) in self.out(q) {
+                    action.push(a);
+                    dst.push(d);
+                }
+            }
+            (action, dst)
+        })
     }
 
     /// Number of nodes.
@@ -114,7 +282,7 @@ impl Csr {
     /// Number of edges.
     #[inline]
     pub fn num_edges(&self) -> usize {
-        self.dst.len()
+        self.offsets.last().copied().unwrap_or(0) as usize
     }
 
     /// Edge indices of node `q`.
@@ -132,23 +300,66 @@ impl Csr {
     /// Action of edge `e`.
     #[inline]
     pub fn action(&self, e: usize) -> u32 {
-        self.action[e]
+        match &self.view {
+            None => self.action[e],
+            Some(v) => v.action(&self.offsets, e),
+        }
     }
 
     /// Target of edge `e`.
     #[inline]
     pub fn dst(&self, e: usize) -> u32 {
-        self.dst[e]
+        match &self.view {
+            None => self.dst[e],
+            Some(v) => v.dst(&self.offsets, e),
+        }
+    }
+
+    /// The edges of `q` as (edge id, action, target), in action order: the fast way to read
+    /// a row of either representation.
+    #[inline]
+    pub fn out(&self, q: u32) -> Out<'_> {
+        let r = self.edges(q);
+        let src = match &self.view {
+            None => OutSrc::Explicit {
+                action: &self.action,
+                dst: &self.dst,
+            },
+            Some(v) => {
+                let (h, ar) = v.row(q);
+                OutSrc::Product {
+                    view: v,
+                    h,
+                    ae: ar.start,
+                }
+            }
+        };
+        Out {
+            e: r.start,
+            end: r.end,
+            src,
+        }
     }
 
     /// Successor of `q` under `action`, if enabled (binary search: rows are sorted by action).
     #[inline]
     pub fn successor(&self, q: u32, action: u32) -> Option<u32> {
-        let r = self.edges(q);
-        let row = &self.action[r.clone()];
-        row.binary_search(&action)
-            .ok()
-            .map(|i| self.dst[r.start + i])
+        match &self.view {
+            None => {
+                let r = self.edges(q);
+                let row = &self.action[r.clone()];
+                row.binary_search(&action)
+                    .ok()
+                    .map(|i| self.dst[r.start + i])
+            }
+            Some(v) => {
+                let (h, ar) = v.row(q);
+                let row = &v.arena_csr().action[ar.clone()];
+                row.binary_search(&action)
+                    .ok()
+                    .map(|i| v.row_target(h, ar.start + i).1)
+            }
+        }
     }
 
     /// All offsets (length `num_nodes + 1`).
@@ -156,14 +367,42 @@ impl Csr {
         &self.offsets
     }
 
-    /// All edge actions.
+    /// All edge actions (computed once for an implicit graph).
     pub fn actions(&self) -> &[u32] {
-        &self.action
+        match &self.view {
+            None => &self.action,
+            Some(_) => &self.full().0,
+        }
     }
 
-    /// All edge targets.
+    /// All edge targets (computed once for an implicit graph).
     pub fn targets(&self) -> &[u32] {
-        &self.dst
+        match &self.view {
+            None => &self.dst,
+            Some(_) => &self.full().1,
+        }
+    }
+
+    /// Feed the offsets, actions and targets to `h` as the slices `offsets()`, `actions()`
+    /// and `targets()` would be, without keeping an implicit graph's arrays afterwards.
+    pub fn hash_edges<H: std::hash::Hasher>(&self, h: &mut H) {
+        use std::hash::Hash;
+        self.offsets.hash(h);
+        match (&self.view, self.full.get()) {
+            (None, _) => {
+                self.action.hash(h);
+                self.dst.hash(h);
+            }
+            (Some(_), Some((a, d))) => {
+                a.hash(h);
+                d.hash(h);
+            }
+            (Some(_), None) => {
+                let e = self.materialise();
+                e.action.hash(h);
+                e.dst.hash(h);
+            }
+        }
     }
 
     /// The source node of every edge.
@@ -179,6 +418,13 @@ impl Csr {
     /// range per core; each thread counts and fills the predecessor lists of its own range
     /// (scanning every edge in source order, so each list is sorted by source).
     pub fn reverse(&self) -> Reverse {
+        if let Some(v) = &self.view {
+            return Reverse {
+                offsets: Vec::new(),
+                src: Vec::new(),
+                view: Some(v.clone()),
+            };
+        }
         let n = self.num_nodes();
         let m = self.dst.len();
         let threads = crate::parallel::threads();
@@ -243,12 +489,21 @@ impl Csr {
                 }
             });
         }
-        Reverse { offsets, src }
+        Reverse {
+            offsets,
+            src,
+            view: None,
+        }
     }
 
-    /// Bytes held by the arrays.
+    /// Bytes held by the arrays (and by the view of an implicit graph).
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.offsets.capacity() + self.action.capacity() + self.dst.capacity())
+        let full = self
+            .full
+            .get()
+            .map_or(0, |(a, d)| a.capacity() + d.capacity());
+        4 * (self.offsets.capacity() + self.action.capacity() + self.dst.capacity() + full)
+            + self.view.as_ref().map_or(0, |v| v.heap_bytes())
     }
 }
 
@@ -264,11 +519,11 @@ impl CsrBuilder {
         let mut offsets = Vec::with_capacity(nodes + 1);
         offsets.push(0);
         CsrBuilder {
-            csr: Csr {
+            csr: Csr::from_parts(
                 offsets,
-                action: Vec::with_capacity(edges),
-                dst: Vec::with_capacity(edges),
-            },
+                Vec::with_capacity(edges),
+                Vec::with_capacity(edges),
+            ),
         }
     }
 
@@ -303,13 +558,58 @@ impl CsrBuilder {
 }
 
 impl Reverse {
-    /// Predecessors of `q` (with multiplicity: one per entering edge).
+    /// Predecessors of `q` in a stored index (with multiplicity: one per entering edge).
     #[inline]
-    pub fn preds(&self, q: u32) -> &[u32] {
+    pub(crate) fn preds(&self, q: u32) -> &[u32] {
         &self.src[self.offsets[q as usize] as usize..self.offsets[q as usize + 1] as usize]
     }
 
-    /// Bytes held by the arrays.
+    /// Call `f` on every predecessor of `q`, in increasing order, once per entering edge.
+    #[inline]
+    pub fn for_each_pred(&self, q: u32, mut f: impl FnMut(u32)) {
+        match &self.view {
+            None => {
+                for &p in self.preds(q) {
+                    f(p)
+                }
+            }
+            Some(v) => v.for_each_pred(q, f),
+        }
+    }
+
+    /// The predecessors of `q` as a vector (see [`Reverse::for_each_pred`]).
+    pub fn preds_of(&self, q: u32) -> Vec<u32> {
+        let mut out = Vec::new();
+        self.for_each_pred(q, |p| out.push(p));
+        out
+    }
+
+    /// Is the index computed on the fly (an implicit product)?
+    pub fn is_implicit(&self) -> bool {
+        self.view.is_some()
+    }
+
+    /// The same index stored (the lists computed for every state of an implicit product).
+    pub fn materialise(&self) -> Reverse {
+        let Some(v) = &self.view else {
+            return self.clone();
+        };
+        let n = v.num_states();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        let mut src = Vec::new();
+        for q in 0..n as u32 {
+            v.for_each_pred(q, |p| src.push(p));
+            offsets.push(src.len() as u32);
+        }
+        Reverse {
+            offsets,
+            src,
+            view: None,
+        }
+    }
+
+    /// Bytes held by the arrays (a view is counted with its forward graph).
     pub fn heap_bytes(&self) -> usize {
         4 * (self.offsets.capacity() + self.src.capacity())
     }

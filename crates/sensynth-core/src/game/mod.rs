@@ -8,11 +8,12 @@
 
 pub mod arena;
 pub mod graph;
+pub mod implicit;
 pub mod sensors;
 pub mod spec;
 
 pub use arena::{Arena, Components};
-pub use graph::{Csr, CsrBuilder, Reverse};
+pub use graph::{Csr, CsrBuilder, Out, Reverse};
 pub use sensors::{Sensor, Sensors};
 pub use spec::{
     Actions, Mask, ModelSpec, Observations, SensorSpec, SensorTable, SensorsSpec, Transitions,
@@ -472,9 +473,7 @@ impl Game {
         g.owner.iter().for_each(|&p| (p as u8).hash(&mut h));
         g.obs.hash(&mut h);
         g.initial.hash(&mut h);
-        g.graph.offsets().hash(&mut h);
-        g.graph.actions().hash(&mut h);
-        g.graph.targets().hash(&mut h);
+        g.graph.hash_edges(&mut h);
         g.sys_actions.hash(&mut h);
         g.env_actions.hash(&mut h);
         self.accepting.hash(&mut h);

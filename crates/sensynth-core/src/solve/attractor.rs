@@ -52,9 +52,10 @@ pub struct Workspace {
 /// Successors of `p` inside the domain: the counter of an opponent state.
 #[inline]
 fn successors_in(game: &Game, domain: &StateSet, p: u32) -> u32 {
-    let g = &game.graph.graph;
-    g.edges(p)
-        .filter(|&e| domain.contains(g.dst(e) as usize))
+    game.graph
+        .graph
+        .out(p)
+        .filter(|&(_, _, d)| domain.contains(d as usize))
         .count() as u32
 }
 
@@ -204,10 +205,7 @@ pub fn attract_with(
                                 *w = UNSEEN;
                             }
                         } else {
-                            *w = g
-                                .edges(q)
-                                .filter(|&e| domain.contains(g.dst(e) as usize))
-                                .count() as u32;
+                            *w = successors_in(game, domain, q);
                             if *w == 0 {
                                 vacuous.push(q);
                             }
@@ -253,13 +251,13 @@ pub fn attract_with(
                         scope.spawn(move || {
                             let mut mine = Vec::new();
                             for &q in part {
-                                for &p in game.rev.preds(q) {
+                                game.rev.for_each_pred(q, |p| {
                                     if visit_shared(&count[p as usize], || {
                                         successors_in(game, domain, p)
                                     }) {
                                         mine.push(p);
                                     }
-                                }
+                                });
                             }
                             mine
                         })
@@ -274,14 +272,15 @@ pub fn attract_with(
                 ws.next.extend(mine);
             }
         } else {
+            let (count, next) = (&mut ws.count, &mut ws.next);
             for &q in &ws.frontier {
-                for &p in game.rev.preds(q) {
-                    if visit(ws.count[p as usize].get_mut(), || {
+                game.rev.for_each_pred(q, |p| {
+                    if visit(count[p as usize].get_mut(), || {
                         successors_in(game, domain, p)
                     }) {
-                        ws.next.push(p);
+                        next.push(p);
                     }
-                }
+                });
             }
         }
         for &p in &ws.next {

@@ -185,8 +185,8 @@ fn winning(game: &Game) -> Winning {
                 continue;
             }
             let ok = match game.owner(q) {
-                Player::System => g.edges(q).any(|e| z.contains(g.dst(e) as usize)),
-                Player::Environment => g.edges(q).all(|e| z.contains(g.dst(e) as usize)),
+                Player::System => g.out(q).any(|(_, _, d)| z.contains(d as usize)),
+                Player::Environment => g.out(q).all(|(_, _, d)| z.contains(d as usize)),
             };
             if ok {
                 t.insert(q as usize);
@@ -222,14 +222,13 @@ fn winning(game: &Game) -> Winning {
     let mut allowed = StateSet::new(g.num_edges());
     for q in 0..n as u32 {
         let mut best: Option<(u32, u32)> = None;
-        for e in g.edges(q) {
-            let d = g.dst(e);
+        for (e, a, d) in g.out(q) {
             if z.contains(d as usize) {
                 allowed.insert(e);
                 if game.owner(q) == Player::System && z.contains(q as usize) {
                     let r = rank[d as usize];
                     if best.is_none_or(|(br, _)| r < br) {
-                        best = Some((r, g.action(e)));
+                        best = Some((r, a));
                     }
                 }
             }
