@@ -33,6 +33,18 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 REF_MAX_STATES = 60_000  # the Python reference is O(n·m) with Python loops
 SPOT_MAX_EDGES = 6_000_000  # Spot's arena is built edge by edge from Python
+AGREE_MAX_STATES = 30_000_000  # both product representations are built for the `agrees` check
+PY_LOOP_MAX_STATES = 5_000_000  # the Python-driven planner loop copies per-state arrays
+BASELINE = ROOT / "bench" / "baseline-c6612d3.md"  # the report before the implicit product
+
+# Winnable layouts. The Wumpus roaming the square around r2 (`region="square"`, the former
+# flagship 32×32 and 64×64 cases) wins for the environment everywhere, and so do thicker
+# rings (measured at 16×16: borders of 2, 3 or 4 cells give an empty Win₁): the Wumpus
+# shadows the robot along the inside of the ring and meets it in the crossing. One cell
+# wide rings are winnable whatever the number of Wumpuses on them (each on its own arc),
+# so the scale comes from the joint positions of several Wumpuses: 16×16 and 32×32 use the
+# default ring (side N/2) with 3 and 2 Wumpuses; 64×64 keeps the 32×32 ring (side 16) with
+# 2 Wumpuses, 128×128 a ring of side 12 with 2 (47.6M states).
 
 # name: (kind, parameters, quick?)
 CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
@@ -47,10 +59,16 @@ CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     "wumpus32": ("wumpus", {"size": 32, "region": "square"}, False),
     "wumpus32-full": ("wumpus", {"size": 32, "region": "full"}, False),
     "wumpus64": ("wumpus", {"size": 64, "region": "square"}, False),
+    "win16": ("wumpus", {"size": 16, "region": "ring", "wumpuses": 3}, True),
+    "win32": ("wumpus", {"size": 32, "region": "ring", "wumpuses": 2}, False),
+    "win64": ("wumpus", {"size": 64, "ring": 16, "wumpuses": 2}, False),
+    "win128": ("wumpus", {"size": 128, "ring": 12, "wumpuses": 2}, False),
     "random1e4": ("random", {"n": 10_000}, True),
     "random1e5": ("random", {"n": 100_000}, True),
     "random1e6": ("random", {"n": 1_000_000}, True),
     "random1e7": ("random", {"n": 10_000_000}, False),
+    "random1e6-sys70": ("random", {"n": 1_000_000, "sys": 0.7, "acc": 0.1}, True),
+    "random1e7-sys70": ("random", {"n": 10_000_000, "sys": 0.7, "acc": 0.1}, False),
     "planner7": ("planner", {"size": 7, "region": "ring", "steps": 1000}, True),
     "planner7-adversarial": (
         "planner",
@@ -66,7 +84,67 @@ CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     ),
     "planner32": ("planner", {"size": 32, "region": "ring", "steps": 1000}, False),
     "planner64": ("planner", {"size": 64, "region": "ring", "steps": 1000}, False),
+    "planner-win16": ("planner", {"size": 16, "region": "ring", "wumpuses": 3, "steps": 1000}, True),
+    "planner-win32": (
+        "planner",
+        {"size": 32, "region": "ring", "wumpuses": 2, "steps": 1000, "modes": ["paper"]},
+        False,
+    ),
+    "planner-win64": (
+        "planner",
+        {"size": 64, "ring": 16, "wumpuses": 2, "steps": 1000, "modes": ["paper"]},
+        False,
+    ),
+    "planner-win128": (
+        "planner",
+        {"size": 128, "ring": 12, "wumpuses": 2, "steps": 1000, "modes": ["paper"]},
+        False,
+    ),
 }
+
+#: Cases labelled as losing layouts in the report (Win₁ is empty or misses q₀ by design).
+LOSING = {
+    "wumpus7-full": "losing: the Wumpus may enter every cell but the goals",
+    "wumpus16": "losing: the Wumpus roams r2's square",
+    "wumpus16-full": "losing: the Wumpus may enter every cell but the goals",
+    "wumpus32": "losing: the Wumpus roams r2's square",
+    "wumpus32-full": "losing: the Wumpus may enter every cell but the goals",
+    "wumpus64": "losing: the Wumpus roams r2's square",
+}
+
+
+def ring_scenario(size: int, side: int, wumpuses: int):
+    """The default scenario on a ``size``×``size`` grid with ``wumpuses`` Wumpuses, each on
+    its own arc of the ring of ``side`` cells a side centred on r2 (perimeter order)."""
+    from dataclasses import replace
+
+    from sensynth.gridworld import Scenario
+    from sensynth.gridworld.domain import Wumpus
+
+    sc = Scenario.default(size)
+    a = size // 2 - side // 2
+    b = a + side - 1
+    cells = (
+        [(x, a) for x in range(a, b + 1)]
+        + [(b, y) for y in range(a + 1, b + 1)]
+        + [(x, b) for x in range(b - 1, a - 1, -1)]
+        + [(a, y) for y in range(b - 1, a, -1)]
+    )
+    cut = [len(cells) * i // wumpuses for i in range(wumpuses + 1)]
+    parts = tuple(Wumpus(tuple(cells[cut[i] : cut[i + 1]])) for i in range(wumpuses))
+    world = replace(sc.world, wumpuses=parts)
+    return replace(sc, name=f"wumpus{size}-ring{side}-{wumpuses}w", world=world, source=None)
+
+
+def scenario_for(params: dict[str, Any]):
+    """The scenario of a Wumpus or planner case."""
+    from sensynth.gridworld import Scenario
+
+    if "ring" in params:
+        return ring_scenario(params["size"], params["ring"], params.get("wumpuses", 1))
+    return Scenario.default(
+        params["size"], region=params["region"], wumpuses=params.get("wumpuses", 1)
+    )
 
 
 def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -78,16 +156,21 @@ def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
-def random_game(n: int, seed: int = 0):
+def random_game(n: int, seed: int = 0, sys: float | None = None, acc: float = 0.05):
+    """A random game of out-degree 4; ``sys`` is the fraction of system states (owners
+    uniform when None, as in the cases of record), ``acc`` that of accepting states."""
     import sensynth as ss
 
     rng = np.random.default_rng(seed)
     deg = 4
-    owner = rng.integers(1, 3, size=n).astype(np.uint8)
+    if sys is None:
+        owner = rng.integers(1, 3, size=n).astype(np.uint8)
+    else:
+        owner = np.where(rng.random(n) < sys, 1, 2).astype(np.uint8)
     src = np.repeat(np.arange(n, dtype=np.uint32), deg)
     act = np.tile(np.arange(deg, dtype=np.uint32), n)
     dst = rng.integers(0, n, size=n * deg).astype(np.uint32)
-    acc = rng.random(n) < 0.05
+    acc = rng.random(n) < acc
     return ss.Game.explicit(
         owner=owner,
         accepting=acc,
@@ -216,42 +299,42 @@ def python_loop_us(game, sol, steps: int = 3000) -> float:
 
 def run_case(name: str, repeat: int) -> dict[str, Any]:
     import sensynth as ss
-    from sensynth.gridworld import Scenario
     from sensynth.gridworld.experiment import environment_for
 
     kind, params, _ = CASES[name]
     out: dict[str, Any] = {"case": name, "kind": kind}
     if kind == "random":
         build_s, game = median_time(
-            lambda: random_game(params["n"]), 1 if params["n"] >= 10**7 else repeat
+            lambda: random_game(params["n"], sys=params.get("sys"), acc=params.get("acc", 0.05)),
+            1 if params["n"] >= 10**7 else repeat,
         )
     else:
-
-        def make():
-            return Scenario.default(
-                params["size"], region=params["region"], wumpuses=params.get("wumpuses", 1)
-            )
-
-        sc = make()
+        sc = scenario_for(params)
 
         def build():
-            return make().game()
+            return scenario_for(params).game()
 
         build_s, game = median_time(build, 1 if params["size"] >= 64 else repeat)
     solve_s, sol = median_time(lambda: ss.solve(game), 1 if game.num_states > 5 * 10**6 else repeat)
+    win = sol.win
     out.update(
         states=game.num_states,
         edges=game.num_edges,
         build_s=build_s,
         solve_s=solve_s,
         bytes_per_edge=game.core.heap_bytes / max(1, game.num_edges),
+        implicit=sol.core.implicit_product,
         initial_winning=sol.initial_winning,
+        win_fraction=float(np.count_nonzero(win)) / max(1, game.num_states),
         verified=sol.certify() is None if game.num_states < 3 * 10**6 else None,
     )
+    del win
     if kind == "planner":
         sc = sc.with_options(steps=params["steps"], env=params.get("env", "uniform"))
-        out["python_call_us"] = python_loop_us(game, sol)
-        for mode in ("paper", "rank", "greedy"):
+        modes = params.get("modes", ["paper", "rank", "greedy"])
+        if game.num_states <= PY_LOOP_MAX_STATES:
+            out["python_call_us"] = python_loop_us(game, sol)
+        for mode in modes:
             r = ss.simulate(
                 game, sol, steps=sc.steps, seed=0, mode=mode, env=environment_for(sc, game)
             )
@@ -277,6 +360,60 @@ def run_case(name: str, repeat: int) -> dict[str, Any]:
     return out
 
 
+def agree_case(name: str) -> dict[str, Any]:
+    """Build the case's product both ways (edge arrays stored, and implicit) and compare the
+    two solutions: Win₁, ranks, WS and allow must be identical (run in its own worker, after
+    the measurement, so that the second game does not count in the case's peak memory)."""
+    import sensynth as ss
+
+    kind, params, _ = CASES[name]
+    if kind == "random":
+        return {"agrees": None, "agrees_note": "not a product"}
+    sols = {}
+    for mode in ("explicit", "implicit"):
+        os.environ["SENSYNTH_PRODUCT"] = mode
+        g = scenario_for(params).game()
+        if g.num_states > AGREE_MAX_STATES and mode == "explicit":
+            return {"agrees": None, "agrees_note": f"skipped: {g.num_states} states > cap"}
+        sol = ss.solve(g)
+        assert sol.core.implicit_product == (mode == "implicit")
+        sols[mode] = (sol.win, sol.rank, sol.strategy, sol.allowed)
+        del g, sol
+    same = all(np.array_equal(a, b) for a, b in zip(sols["explicit"], sols["implicit"]))
+    return {"agrees": bool(same)}
+
+
+def baseline_rows(path: Path) -> dict[str, dict[str, float]]:
+    """Build, solve and peak RSS of every game of a former report (its Games table)."""
+    if not path.exists():
+        return {}
+    out: dict[str, dict[str, float]] = {}
+    lines = path.read_text().splitlines()
+    head: list[str] | None = None
+    for ln in lines:
+        if ln.startswith("## ") and ln != "## Games" and head is not None:
+            break
+        if not ln.startswith("| "):
+            continue
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        if head is None:
+            if cells[0] == "case" and "build (s)" in cells:
+                head = cells
+            continue
+        if cells[0] == "---":
+            continue
+        r = dict(zip(head, cells))
+        try:
+            out[r["case"]] = {
+                "build": float(r["build (s)"]),
+                "solve": float(r["solve (s)"]),
+                "rss": float(r["peak RSS (MB)"]),
+            }
+        except (KeyError, ValueError):
+            continue
+    return out
+
+
 GAME_COLUMNS = [
     "case",
     "states",
@@ -291,6 +428,12 @@ GAME_COLUMNS = [
     "×Spot",
     "agree",
     "Win₁ ∋ q₀",
+    "Win₁ %",
+    "edges",
+    "agrees",
+    "build+solve ×base",
+    "RSS ×base",
+    "note",
 ]
 PLANNER_COLUMNS = [
     "case",
@@ -303,6 +446,7 @@ PLANNER_COLUMNS = [
     "F visits",
     "max belief",
     "dead ends",
+    "Python call (µs)",
 ]
 
 
@@ -346,16 +490,25 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
         "Times are medians over repeats in one worker process per case; peers ran in the same "
         "process, side by side. `build` is the arena plus product (Wumpus) or the game from "
         "numpy arrays (random); `solve` is the Büchi solve alone. Ratios are peer time / "
-        "sensynth time (higher is better for sensynth).",
+        "sensynth time (higher is better for sensynth). `edges` says how the product keeps its "
+        "edges: `stored` (CSR and reverse index) or `implicit` (computed from the arena and the "
+        "automaton, docs/scale.md); `agrees` is whether the other representation, built and "
+        "solved in a separate worker, gives an identical Win₁, ranks, WS and allow. "
+        "`×base` columns are the figure of the report before the implicit product "
+        f"(`{BASELINE.relative_to(ROOT)}`, same machine) divided by today's: above 1 is faster "
+        "or smaller now. The machine is shared with other jobs, so single timings move by up "
+        "to 2× between runs.",
         "",
         "## Games",
         "",
         row(GAME_COLUMNS),
         row(["---"] * len(GAME_COLUMNS)),
     ]
+    base = baseline_rows(BASELINE)
     for r in rows:
         if r["kind"] == "planner":
             continue
+        b = base.get(r["case"])
         ref = r.get("ref_solve_s")
         sp = r.get("spot_solve_s")
         agree = [x for x in (r.get("ref_agrees"), r.get("spot_agrees")) if x is not None]
@@ -375,6 +528,14 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
                     fmt(sp / r["solve_s"], 3) if sp else "—",
                     fmt(all(agree)) if agree else "—",
                     fmt(r["initial_winning"]),
+                    f"{100 * r['win_fraction']:.1f}",
+                    "—" if r["kind"] == "random" else ("implicit" if r["implicit"] else "stored"),
+                    fmt(r["agrees"]) if r.get("agrees") is not None else r.get("agrees_note", "—"),
+                    fmt((b["build"] + b["solve"]) / (r["build_s"] + r["solve_s"]), 3)
+                    if b
+                    else "—",
+                    fmt(b["rss"] / r["peak_rss_mb"], 3) if b else "—",
+                    LOSING.get(r["case"], ""),
                 ]
             )
         )
@@ -384,11 +545,15 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
             "",
             "## Planner (1000 steps, sensing computation included)",
             "",
+            "The `planner-win*` rows run on the winnable cases of the same name (paper mode "
+            "only past 16×16); `Python call` is one planner call driven from Python (skipped "
+            f"past {PY_LOOP_MAX_STATES:,} states).",
+            "",
             row(PLANNER_COLUMNS),
             row(["---"] * len(PLANNER_COLUMNS)),
         ]
         for r in prow:
-            for mode in ("paper", "rank", "greedy"):
+            for mode in [m for m in ("paper", "rank", "greedy") if m in r]:
                 m = r[mode]
                 lines.append(
                     row(
@@ -403,7 +568,7 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
                             str(m["f_visits"]),
                             str(m["max_belief"]),
                             str(m["dead_ends"]),
-                            fmt(r["python_call_us"]) if mode == "paper" else "",
+                            fmt(r.get("python_call_us")) if mode == "paper" else "",
                         ]
                     )
                 )
@@ -420,21 +585,63 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
         ("10⁶-state random game solved < 0.5 s", "random1e6", lambda r: r["solve_s"], 0.5, "s"),
         ("10⁷-state random game solved < 8 s", "random1e7", lambda r: r["solve_s"], 8.0, "s"),
         (
-            "32×32 Wumpus built and solved < 1 s",
+            "winnable 64×64 Wumpus (win64) built and solved ≤ 3 s",
+            "win64",
+            lambda r: r["build_s"] + r["solve_s"],
+            3.0,
+            "s",
+        ),
+        (
+            "winnable 64×64 Wumpus (win64) peak memory ≤ 1.5 GiB",
+            "win64",
+            lambda r: r["peak_rss_mb"] / 1024,
+            1.5,
+            "GiB",
+        ),
+        (
+            "winnable 128×128 Wumpus (win128) built and solved ≤ 15 s",
+            "win128",
+            lambda r: r["build_s"] + r["solve_s"],
+            15.0,
+            "s",
+        ),
+        (
+            "winnable 128×128 Wumpus (win128) peak memory ≤ 8 GiB",
+            "win128",
+            lambda r: r["peak_rss_mb"] / 1024,
+            8.0,
+            "GiB",
+        ),
+        (
+            "winnable 64×64 planner (planner-win64) 1000 steps < 10 s (paper mode)",
+            "planner-win64",
+            lambda r: r["paper"]["run_s"],
+            10.0,
+            "s",
+        ),
+        (
+            "winnable 128×128 planner (planner-win128) 1000 steps < 10 s (paper mode)",
+            "planner-win128",
+            lambda r: r["paper"]["run_s"],
+            10.0,
+            "s",
+        ),
+        (
+            "32×32 Wumpus (losing layout) built and solved < 1 s",
             "wumpus32",
             lambda r: r["build_s"] + r["solve_s"],
             1.0,
             "s",
         ),
         (
-            "64×64 Wumpus built and solved < 10 s",
+            "64×64 Wumpus (losing layout) built and solved < 10 s",
             "wumpus64",
             lambda r: r["build_s"] + r["solve_s"],
             10.0,
             "s",
         ),
         (
-            "64×64 Wumpus peak memory < 8 GiB",
+            "64×64 Wumpus (losing layout) peak memory < 8 GiB",
             "wumpus64",
             lambda r: r["peak_rss_mb"] / 1024,
             8.0,
@@ -465,7 +672,7 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
     for desc, case, value, limit, unit in targets:
         if case in by:
             v = value(by[case])
-            lines.append(row([desc, f"{v:.4g} {unit}", "yes" if v < limit else "**no**"]))
+            lines.append(row([desc, f"{v:.4g} {unit}", "yes" if v <= limit else "**no**"]))
     lines.append("")
     if any(r["kind"] != "planner" for r in rows):
         lines += ["![scaling](img/scaling.png)", ""]
@@ -509,9 +716,13 @@ def main() -> int:
         "overwrites the record)",
     )
     ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--agree-worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         print(json.dumps(run_case(args.worker, args.repeat)))
+        return 0
+    if args.agree_worker:
+        print(json.dumps(agree_case(args.agree_worker)))
         return 0
     if args.out is None:
         partial = args.quick or bool(args.cases)
@@ -534,13 +745,22 @@ def main() -> int:
             print(p.stderr, file=sys.stderr)
             return 1
         row = json.loads(p.stdout.strip().splitlines()[-1])
+        if row["kind"] != "planner":
+            a = subprocess.run(
+                [sys.executable, __file__, "--agree-worker", n], capture_output=True, text=True
+            )
+            if a.returncode != 0:
+                print(a.stderr, file=sys.stderr)
+                return 1
+            row.update(json.loads(a.stdout.strip().splitlines()[-1]))
         rows.append(row)
         print(json.dumps(row), flush=True)
     elapsed = time.perf_counter() - t0
     text = report(rows, args, elapsed)
     Path(args.out).write_text(text)
     games = [r for r in rows if r["kind"] != "planner"]
-    if games:
+    if games and Path(args.out).resolve() == (ROOT / "docs" / "benchmarks.md").resolve():
+        # The figure belongs to the report of record: a partial run leaves it alone.
         from sensynth.plot import plot_scaling
 
         plot_scaling(

@@ -57,14 +57,15 @@ pub enum ProductMode {
     /// The edge arrays and the reverse index stored (fastest per edge; 16 bytes per edge).
     Explicit,
     /// Edges computed from the arena and the automaton (see [`crate::game::implicit`]);
-    /// falls back to explicit for an automaton of more than 256 states.
+    /// falls back to explicit for an automaton of more than 256 states or arena states with
+    /// more than 256 distinct letters.
     Implicit,
 }
 
 /// Products with fewer edges than this are explicit under [`ProductMode::Auto`]: below it
 /// the explicit arrays are cheap to build and a solve on them is faster (measured in
 /// docs/scale.md).
-pub const IMPLICIT_MIN_EDGES: u64 = 1 << 23;
+pub const IMPLICIT_MIN_EDGES: u64 = 1 << 24;
 
 impl ProductMode {
     /// The mode for a product of `num_edges` edges over an automaton of `nh` states.
@@ -231,7 +232,12 @@ pub fn product_with(
     }
     let (seen, count, num_edges) =
         reachable_pairs(g, dba, &sink, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
-    let implicit = mode.implicit(num_edges, nh);
+    let classes = if mode.implicit(num_edges, nh) {
+        crate::game::implicit::letter_classes(&letter)
+    } else {
+        None
+    };
+    let implicit = classes.is_some();
     if let Some(limit) = max_bytes {
         let need = if implicit {
             estimated_bytes_implicit(count, num_edges, num_pairs as u64)
@@ -287,7 +293,7 @@ pub fn product_with(
     }
     let m = off as usize;
     let arena_state = Arc::new(arena_state);
-    let csr = if implicit {
+    let csr = if let Some(classes) = classes {
         let ranked: Vec<RankWord> = seen
             .iter()
             .zip(&base)
@@ -297,7 +303,7 @@ pub fn product_with(
         let view = ProductView::new(
             arena.clone(),
             dba,
-            &letter,
+            classes,
             sink.clone(),
             ranked,
             arena_state.clone(),

@@ -59,6 +59,13 @@ impl Solution {
         PyArray1::from_vec(py, self.inner.allowed.to_bools())
     }
 
+    /// Was the solved game a product with implicit edges (computed from its arena and
+    /// automaton, not stored)?
+    #[getter]
+    fn implicit_product(&self) -> bool {
+        self.inner.game().graph.graph.is_implicit()
+    }
+
     /// Number of rank layers.
     #[getter]
     fn num_layers(&self) -> u32 {

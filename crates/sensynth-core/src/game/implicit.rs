@@ -33,7 +33,7 @@ pub struct ProductView {
     arena_rev: Reverse,
     nh: u32,
     /// Letter class of every arena state (states with one letter share a class).
-    class: Vec<u32>,
+    class: Vec<u8>,
     num_classes: u32,
     /// δ(h, class c) at `h * num_classes + c`.
     fwd: Vec<u32>,
@@ -48,30 +48,38 @@ pub struct ProductView {
     block: Vec<u32>,
 }
 
-/// Letter classes: the distinct letters of `letter`, numbered in order of first appearance.
-pub(crate) fn letter_classes(letter: &[u32]) -> (Vec<u32>, Vec<u32>) {
-    let mut seen: rustc_hash::FxHashMap<u32, u32> = Default::default();
-    let mut reps = Vec::new();
-    let class = letter
-        .iter()
-        .map(|&l| {
-            *seen.entry(l).or_insert_with(|| {
-                reps.push(l);
-                reps.len() as u32 - 1
-            })
-        })
-        .collect();
-    (class, reps)
+/// Letter classes: the distinct letters of `letter`, numbered in order of first appearance,
+/// as (class of every state, letter of every class); None past 256 classes.
+pub(crate) fn letter_classes(letter: &[u32]) -> Option<(Vec<u8>, Vec<u32>)> {
+    let mut reps: Vec<u32> = Vec::new();
+    let mut last = (u32::MAX, 0u8);
+    let mut class = Vec::with_capacity(letter.len());
+    for &l in letter {
+        if l != last.0 {
+            let c = match reps.iter().position(|&r| r == l) {
+                Some(c) => c,
+                None if reps.len() < 256 => {
+                    reps.push(l);
+                    reps.len() - 1
+                }
+                None => return None,
+            };
+            last = (l, c as u8);
+        }
+        class.push(last.1);
+    }
+    Some((class, reps))
 }
 
 impl ProductView {
-    /// Assemble a view. `letter` is L(s) per arena state, `ranked` the reachable pairs,
-    /// `offsets` the product's row offsets; `dba_state` must fit a byte (|H| ≤ 256).
+    /// Assemble a view. `classes` is [`letter_classes`] of L(s) per arena state, `ranked`
+    /// the reachable pairs, `offsets` the product's row offsets; `dba_state` must fit a byte
+    /// (|H| ≤ 256).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         arena: Arc<Arena>,
         dba: &crate::automaton::Dba,
-        letter: &[u32],
+        classes: (Vec<u8>, Vec<u32>),
         sink: Vec<bool>,
         ranked: Vec<RankWord>,
         arena_state: Arc<Vec<u32>>,
@@ -79,7 +87,7 @@ impl ProductView {
         offsets: &[u32],
     ) -> ProductView {
         let nh = dba.num_states();
-        let (class, reps) = letter_classes(letter);
+        let (class, reps) = classes;
         let nc = reps.len();
         let mut fwd = vec![0u32; nh * nc];
         for h in 0..nh {
@@ -134,10 +142,12 @@ impl ProductView {
         w.base + (w.bits & ((1u64 << (p & 63)) - 1)).count_ones()
     }
 
-    /// Is pair `p` reachable?
+    /// Id of pair `p` if it is reachable (one read of its word).
     #[inline]
-    fn is_reachable(&self, p: u64) -> bool {
-        self.ranked[(p >> 6) as usize].bits >> (p & 63) & 1 == 1
+    fn rank_if_reachable(&self, p: u64) -> Option<u32> {
+        let w = self.ranked[(p >> 6) as usize];
+        let b = p & 63;
+        (w.bits >> b & 1 == 1).then(|| w.base + (w.bits & ((1u64 << b) - 1)).count_ones())
     }
 
     /// Target of the arena edge `ae` taken from automaton state `h`.
@@ -145,7 +155,7 @@ impl ProductView {
     fn target(&self, h: u32, ae: usize) -> u32 {
         let g = &self.arena.graph.graph;
         let s2 = g.dst(ae);
-        let h2 = self.fwd[(h * self.num_classes + self.class[s2 as usize]) as usize];
+        let h2 = self.fwd[(h * self.num_classes + self.class[s2 as usize] as u32) as usize];
         self.rank(s2 as u64 * self.nh as u64 + h2 as u64)
     }
 
@@ -209,7 +219,7 @@ impl ProductView {
     pub(crate) fn for_each_pred(&self, q: u32, mut f: impl FnMut(u32)) {
         let s2 = self.arena_state[q as usize];
         let h2 = self.dba_state[q as usize] as u32;
-        let c = self.class[s2 as usize];
+        let c = self.class[s2 as usize] as u32;
         let k = (c * self.nh + h2) as usize;
         let hs = &self.inv_src[self.inv_off[k] as usize..self.inv_off[k + 1] as usize];
         if hs.is_empty() {
@@ -229,9 +239,7 @@ impl ProductView {
             }
             i += k;
             for &h in hs {
-                let p = s as u64 * nh + h as u64;
-                if self.is_reachable(p) {
-                    let id = self.rank(p);
+                if let Some(id) = self.rank_if_reachable(s as u64 * nh + h as u64) {
                     for _ in 0..k {
                         f(id);
                     }
@@ -254,13 +262,13 @@ impl ProductView {
     /// Bytes held by the view (the arena is counted apart).
     pub fn heap_bytes(&self) -> usize {
         self.arena_rev.heap_bytes()
-            + 4 * (self.class.capacity()
-                + self.fwd.capacity()
+            + 4 * (self.fwd.capacity()
                 + self.inv_off.capacity()
                 + self.inv_src.capacity()
                 + self.block.capacity())
             + 16 * self.ranked.capacity()
             + self.dba_state.capacity()
+            + self.class.capacity()
             + self.sink.capacity()
     }
 }

@@ -147,8 +147,37 @@ pub fn attract_closed(
     attract_with(game, player, target, domain, ws, set, layer, true, t, pf)
 }
 
+/// [`attract`] for a domain that is a *trap* for the opponent: every move of every opponent
+/// state of the domain stays inside it (true of the Büchi iteration's domains Z for the
+/// environment). An opponent state's counter is then its degree: no successor is read
+/// before the state's first predecessor visit, which saves a pass over every edge.
+pub fn attract_trap(
+    game: &Game,
+    player: Player,
+    target: &StateSet,
+    domain: &StateSet,
+    ws: &mut Workspace,
+    set: &mut StateSet,
+    layer: Option<&mut Vec<u32>>,
+) -> u32 {
+    let (t, pf) = (threads(), PARALLEL_FRONTIER);
+    attract_impl(game, player, target, domain, ws, set, layer, Counting::Degree, t, pf)
+}
+
+/// How the opponent's counters are set (see [`attract`], [`attract_closed`], [`attract_trap`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Counting {
+    /// Successors inside the domain, counted for every opponent state first.
+    Eager,
+    /// Successors inside the domain, counted at the first visit (closed domains).
+    Lazy,
+    /// The degree (domains that trap the opponent).
+    Degree,
+}
+
 /// [`attract`] with an explicit number of threads and the smallest frontier worth splitting
-/// (the results are the same for every choice; exposed for tests).
+/// (the results are the same for every choice; exposed for tests). `closed` selects
+/// [`attract_closed`]'s counting.
 #[allow(clippy::too_many_arguments)]
 pub fn attract_with(
     game: &Game,
@@ -157,8 +186,41 @@ pub fn attract_with(
     domain: &StateSet,
     ws: &mut Workspace,
     set: &mut StateSet,
-    mut layer: Option<&mut Vec<u32>>,
+    layer: Option<&mut Vec<u32>>,
     closed: bool,
+    threads: usize,
+    parallel_frontier: usize,
+) -> u32 {
+    let counting = if closed {
+        Counting::Lazy
+    } else {
+        Counting::Eager
+    };
+    attract_impl(
+        game,
+        player,
+        target,
+        domain,
+        ws,
+        set,
+        layer,
+        counting,
+        threads,
+        parallel_frontier,
+    )
+}
+
+/// [`attract_with`] with any [`Counting`].
+#[allow(clippy::too_many_arguments)]
+pub fn attract_impl(
+    game: &Game,
+    player: Player,
+    target: &StateSet,
+    domain: &StateSet,
+    ws: &mut Workspace,
+    set: &mut StateSet,
+    mut layer: Option<&mut Vec<u32>>,
+    counting: Counting,
     threads: usize,
     parallel_frontier: usize,
 ) -> u32 {
@@ -197,15 +259,13 @@ pub fn attract_with(
                             targets.push(q);
                         } else if game.owner(q) == player {
                             *w = PLAYER;
-                        } else if closed {
-                            if g.degree(q) == 0 {
-                                *w = 0;
-                                vacuous.push(q);
-                            } else {
-                                *w = UNSEEN;
-                            }
                         } else {
-                            *w = successors_in(game, domain, q);
+                            *w = match counting {
+                                Counting::Lazy if g.degree(q) > 0 => UNSEEN,
+                                Counting::Lazy => 0,
+                                Counting::Degree => g.degree(q) as u32,
+                                Counting::Eager => successors_in(game, domain, q),
+                            };
                             if *w == 0 {
                                 vacuous.push(q);
                             }

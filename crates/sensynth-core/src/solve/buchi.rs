@@ -17,7 +17,7 @@
 //! enabled move is lost by the player who must move there; a doomed state is lost for the
 //! system whoever owns it (the iteration starts outside the environment's attractor to them).
 
-use super::attractor::{attract, attract_closed, Workspace};
+use super::attractor::{attract_closed, attract_trap, Workspace};
 use crate::error::{Error, Result};
 use crate::game::{Game, Player};
 use crate::stateset::StateSet;
@@ -192,7 +192,9 @@ fn winning(game: &Game) -> Winning {
                 t.insert(q as usize);
             }
         }
-        num_layers = attract(
+        // Z traps the environment (its states in Z have every move in Z), so the system's
+        // attractor counts an environment state's moves by its degree.
+        num_layers = attract_trap(
             game,
             Player::System,
             &t,
@@ -218,25 +220,7 @@ fn winning(game: &Game) -> Winning {
         zc = z.count();
     }
     drop(ws);
-    let mut strategy = vec![None; n];
-    let mut allowed = StateSet::new(g.num_edges());
-    for q in 0..n as u32 {
-        let mut best: Option<(u32, u32)> = None;
-        for (e, a, d) in g.out(q) {
-            if z.contains(d as usize) {
-                allowed.insert(e);
-                if game.owner(q) == Player::System && z.contains(q as usize) {
-                    let r = rank[d as usize];
-                    if best.is_none_or(|(br, _)| r < br) {
-                        best = Some((r, a));
-                    }
-                }
-            }
-        }
-        if let Some((_, a)) = best {
-            strategy[q as usize] = pack(Some(a));
-        }
-    }
+    let (strategy, allowed) = strategy_and_allow(game, &z, &rank);
     let rank = rank
         .iter()
         .enumerate()
@@ -250,4 +234,86 @@ fn winning(game: &Game) -> Winning {
         num_layers,
         iterations,
     }
+}
+
+/// WS and allow, in parallel over ranges of states with about equal numbers of edges: each
+/// thread fills its states' strategy entries and the allow bits of its own edges, in words
+/// relative to its first edge; the words are then merged in order.
+fn strategy_and_allow(
+    game: &Game,
+    z: &StateSet,
+    rank: &[u32],
+) -> (Vec<Option<NonZeroU32>>, StateSet) {
+    let n = game.num_states();
+    let g = &game.graph.graph;
+    let m = g.num_edges();
+    let threads = if m < 1 << 18 {
+        1
+    } else {
+        crate::parallel::threads()
+    };
+    let offsets = g.offsets();
+    let mut bounds = vec![0usize];
+    for t in 1..threads {
+        let target = (m as u64 * t as u64 / threads as u64) as u32;
+        bounds.push(offsets.partition_point(|&o| o < target).min(n));
+    }
+    bounds.push(n);
+    let mut strategy = vec![None; n];
+    let work = |a: usize, b: usize, mine: &mut [Option<NonZeroU32>]| -> (usize, Vec<u64>) {
+        let first = offsets[a] as usize & !63;
+        let last = offsets[b] as usize;
+        let mut words = vec![0u64; (last - first).div_ceil(64)];
+        for q in a..b {
+            let q = q as u32;
+            let sys = game.owner(q) == Player::System && z.contains(q as usize);
+            let mut best: Option<(u32, u32)> = None;
+            for (e, act, d) in g.out(q) {
+                if z.contains(d as usize) {
+                    let k = e - first;
+                    words[k >> 6] |= 1u64 << (k & 63);
+                    if sys {
+                        let r = rank[d as usize];
+                        if best.is_none_or(|(br, _)| r < br) {
+                            best = Some((r, act));
+                        }
+                    }
+                }
+            }
+            if let Some((_, act)) = best {
+                mine[(q as usize) - a] = pack(Some(act));
+            }
+        }
+        (first, words)
+    };
+    let parts: Vec<(usize, Vec<u64>)> = if threads == 1 {
+        vec![work(0, n, &mut strategy)]
+    } else {
+        std::thread::scope(|scope| {
+            let mut rest = &mut strategy[..];
+            let mut handles = Vec::with_capacity(threads);
+            for t in 0..threads {
+                let (a, b) = (bounds[t], bounds[t + 1]);
+                let (mine, r) = std::mem::take(&mut rest).split_at_mut(b - a);
+                rest = r;
+                let work = &work;
+                handles.push(scope.spawn(move || work(a, b, mine)));
+            }
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        })
+    };
+    let mut allowed = StateSet::new(m);
+    for (first, words) in parts {
+        for (i, &w) in words.iter().enumerate() {
+            let mut w = w;
+            while w != 0 {
+                allowed.insert(first + i * 64 + w.trailing_zeros() as usize);
+                w &= w - 1;
+            }
+        }
+    }
+    (strategy, allowed)
 }
