@@ -84,7 +84,11 @@ CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     ),
     "planner32": ("planner", {"size": 32, "region": "ring", "steps": 1000}, False),
     "planner64": ("planner", {"size": 64, "region": "ring", "steps": 1000}, False),
-    "planner-win16": ("planner", {"size": 16, "region": "ring", "wumpuses": 3, "steps": 1000}, True),
+    "planner-win16": (
+        "planner",
+        {"size": 16, "region": "ring", "wumpuses": 3, "steps": 1000},
+        True,
+    ),
     "planner-win32": (
         "planner",
         {"size": 32, "region": "ring", "wumpuses": 2, "steps": 1000, "modes": ["paper"]},
@@ -370,11 +374,11 @@ def agree_case(name: str) -> dict[str, Any]:
     if kind == "random":
         return {"agrees": None, "agrees_note": "not a product"}
     sols = {}
-    for mode in ("explicit", "implicit"):
+    for mode in ("implicit", "explicit"):
         os.environ["SENSYNTH_PRODUCT"] = mode
         g = scenario_for(params).game()
-        if g.num_states > AGREE_MAX_STATES and mode == "explicit":
-            return {"agrees": None, "agrees_note": f"skipped: {g.num_states} states > cap"}
+        if g.num_states > AGREE_MAX_STATES:
+            return {"agrees": None, "agrees_note": f"skipped: {g.num_states:,} states > cap"}
         sol = ss.solve(g)
         assert sol.core.implicit_product == (mode == "implicit")
         sols[mode] = (sol.win, sol.rank, sol.strategy, sol.allowed)
@@ -531,9 +535,7 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
                     f"{100 * r['win_fraction']:.1f}",
                     "—" if r["kind"] == "random" else ("implicit" if r["implicit"] else "stored"),
                     fmt(r["agrees"]) if r.get("agrees") is not None else r.get("agrees_note", "—"),
-                    fmt((b["build"] + b["solve"]) / (r["build_s"] + r["solve_s"]), 3)
-                    if b
-                    else "—",
+                    fmt((b["build"] + b["solve"]) / (r["build_s"] + r["solve_s"]), 3) if b else "—",
                     fmt(b["rss"] / r["peak_rss_mb"], 3) if b else "—",
                     LOSING.get(r["case"], ""),
                 ]

@@ -161,7 +161,18 @@ pub fn attract_trap(
     layer: Option<&mut Vec<u32>>,
 ) -> u32 {
     let (t, pf) = (threads(), PARALLEL_FRONTIER);
-    attract_impl(game, player, target, domain, ws, set, layer, Counting::Degree, t, pf)
+    attract_impl(
+        game,
+        player,
+        target,
+        domain,
+        ws,
+        set,
+        layer,
+        Counting::Degree,
+        t,
+        pf,
+    )
 }
 
 /// How the opponent's counters are set (see [`attract`], [`attract_closed`], [`attract_trap`]).
