@@ -231,3 +231,91 @@ def test_json_game_format_keeps_error_models(tmp_path) -> None:
     path.write_text(text)
     with pytest.raises(ss.SensynthError, match="delay"):
         ss.load(path)
+
+
+# -- delays count rounds ----------------------------------------------------------------------
+
+
+def _replay(game: Game, sol: ss.Solution, r: ss.SimulationResult, *, shift: int, **kw) -> bool:
+    """Replay trace ``r`` through a fresh planner with the reference delay semantics — the
+    answer of a query made at the system turn of round t is reported at the system turn of
+    round t + d (+ ``shift``), before its first decision — and check that every decision is
+    the trace's. A round is one system action and the environment's moves after it."""
+    p = Planner(game, sol, seed=kw["seed"], risk=kw["risk"])
+    p.reset(state=r.initial_state)
+    names, acts, obs = game.sensor_names, game.sys_actions, game.obs
+    delays = [e["delay"] for e in game.sensor_errors]
+    rounds, late, turn = 0, [], True
+    for i in range(r.steps):
+        k, a = int(r.kind[i]), int(r.action[i])
+        if k != 2 and turn:
+            for item in [x for x in late if x[0] <= rounds]:
+                late.remove(item)
+                p.sensed(names[item[1]], int(item[2]), age=rounds - item[3])
+            turn = False
+        if k == 2:
+            p.env_moved(int(obs[r.state[i]]))
+            turn = True
+            continue
+        d = p.decide()
+        if k == 0:
+            if not isinstance(d, ss.Sense) or d.sensor != names[a]:
+                return False
+            if delays[a] == 0:
+                p.sensed(names[a], int(r.answer[i]))
+            else:
+                late.append((rounds + delays[a] + shift, a, int(r.answer[i]), rounds))
+        else:
+            if not isinstance(d, ss.Act) or d.action != acts[a]:
+                return False
+            p.acted(acts[a], int(obs[r.state[i]]))
+            rounds += 1
+            turn = True
+    return True
+
+
+@pytest.mark.parametrize("delay", [1, 2])
+def test_late_answers_arrive_d_rounds_after_the_query(delay: int) -> None:
+    """The simulator hands a d-late answer to the planner at the system turn d rounds after
+    its query: a replay with exactly that timing reproduces every decision of the trace, and
+    a replay one round early or late does not (on some seed)."""
+    game, sol = Scenario.default(5).solve()
+    g = game.with_sensor_errors(false_positive=0.02, false_negative=0.02, delay=delay)
+    off = 0
+    for seed in range(4):
+        kw = {"seed": seed, "risk": 1e-2}
+        r = simulate(g, sol, steps=300, **kw)
+        assert r.late_answers > 0
+        assert _replay(g, sol, r, shift=0, **kw), seed
+        off += int(not _replay(g, sol, r, shift=1, **kw))
+        if delay > 1:
+            off += int(not _replay(g, sol, r, shift=-1, **kw))
+    assert off > 0
+
+
+def test_delays_one_and_two_differ() -> None:
+    """d = 1 and d = 2 are different runs (the second answer comes a round later)."""
+    game, sol = Scenario.default(7).solve()
+    runs = [
+        [
+            _key(simulate(game.with_sensor_errors(delay=d), sol, steps=400, seed=s, risk=1e-3))
+            for s in range(3)
+        ]
+        for d in (1, 2)
+    ]
+    assert runs[0] != runs[1]
+
+
+def test_pending_ages_count_rounds() -> None:
+    game = _door_game(delay=2)
+    sol = ss.solve(game)
+    p = Planner(game, sol, risk=RISK)
+    p.reset(0)
+    asked = 0
+    d = p.decide()
+    while isinstance(d, ss.Sense):  # a batch: the noisy sensor is asked several times
+        asked += 1
+        d = p.decide()
+    assert asked >= 1 and p.pending == [("h", 0)] * asked
+    p.acted(d.action, int(game.obs[2 if d.action == "a0" else 3]))
+    assert p.pending == [("h", 1)] * asked  # one system action: one round

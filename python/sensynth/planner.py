@@ -16,7 +16,8 @@ On a game with noisy or delayed sensors (:meth:`sensynth.Game.with_sensor_errors
 planner also keeps a posterior over B and decides by the risk-bounded rule of
 docs/noisy.md: act with f_P on the credible set (the smallest part of B holding 1 − ``risk``
 of the posterior), else sense with f_S on it, within ``reading_budget`` readings per
-decision. ``sensed(φ, answer, age=d)`` applies an answer that arrives d physical steps late.
+decision. ``sensed(φ, answer, age=d)`` applies an answer that arrives d rounds late (a round:
+one system action and the environment's moves up to the next system turn).
 """
 
 from __future__ import annotations
@@ -123,7 +124,11 @@ class Planner:
         return self.core.decide()
 
     def sensed(self, sensor: str, value: bool | int, *, age: int = 0) -> None:
-        """Report the answer of a sensing action, queried ``age`` physical steps ago.
+        """Report the answer of a sensing action, queried ``age`` rounds ago.
+
+        A round is one physical system action followed by the environment's moves up to the
+        next system turn: an answer of delay d to a query made at a system turn is reported
+        at the system turn d rounds later with ``age=d`` (docs/noisy.md).
 
         The answer is a bool, or an answer index of a likelihood table.
         """
@@ -164,7 +169,7 @@ class Planner:
 
     @property
     def pending(self) -> list[tuple[str, int]]:
-        """Late answers awaited: (sensor, physical steps since the query)."""
+        """Late answers awaited: (sensor, rounds since the query)."""
         return [(self._sensors[s], int(a)) for s, a in self.core.pending]
 
     def acted(self, action: str, obs: int) -> None:

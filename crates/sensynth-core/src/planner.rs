@@ -27,6 +27,9 @@ use std::sync::Arc;
 
 pub use crate::composite::DEFAULT_SENSING_BUDGET;
 
+/// Most beliefs followed by the staleness forecast of a delayed query batch.
+pub const FORECAST_CAP: usize = 256;
+
 /// What the planner wants to do next.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Decision {
@@ -88,8 +91,11 @@ struct Noisy {
     history: Option<History>,
     /// Readings since the last physical step.
     readings: u32,
-    /// Late answers awaited: (sensor, physical step of the query).
+    /// Late answers awaited: (sensor, round of the query).
     pending: Vec<(u32, u64)>,
+    /// The queries still to issue this round (see [`Planner::plan_batch`]), with the round
+    /// they were planned for; cleared by any new input.
+    batch: Option<(u64, Vec<u32>)>,
     ledger: RiskLedger,
 }
 
@@ -118,6 +124,7 @@ impl Planner {
             history: None,
             readings: 0,
             pending: Vec::new(),
+            batch: None,
             ledger: RiskLedger::default(),
         });
         Planner {
@@ -141,6 +148,7 @@ impl Planner {
                 history: None,
                 readings: 0,
                 pending: Vec::new(),
+                batch: None,
                 ledger: RiskLedger::default(),
             });
         }
@@ -179,7 +187,7 @@ impl Planner {
             .map(History::current)
     }
 
-    /// Late answers awaited: (sensor, physical steps since the query).
+    /// Late answers awaited: (sensor, rounds since the query).
     pub fn pending(&self) -> Vec<(u32, u64)> {
         match &self.noisy {
             Some(Noisy {
@@ -197,6 +205,7 @@ impl Planner {
             n.history = Some(History::new(p, window, n.opts.env.clone()));
             n.readings = 0;
             n.pending.clear();
+            n.batch = None;
         }
     }
 
@@ -311,7 +320,8 @@ impl Planner {
         self.sensed_answer(sensor, u32::from(value), 0)
     }
 
-    /// Answer `answer` of sensor `sensor`, queried `age` physical steps ago (0: just now).
+    /// Answer `answer` of sensor `sensor`, queried `age` rounds ago (0: at this system turn;
+    /// a round is one system action and the environment's moves after it).
     /// On an exact game the answer is 0 or 1 and arrives at once.
     pub fn sensed_answer(&mut self, sensor: u32, answer: u32, age: u32) -> Result<()> {
         let game = self.game().clone();
@@ -339,6 +349,7 @@ impl Planner {
         if let Some(i) = n.pending.iter().position(|&p| p == (sensor, at)) {
             n.pending.remove(i);
         }
+        n.batch = None;
         self.belief = Some(h.current().belief());
         Ok(())
     }
@@ -353,6 +364,7 @@ impl Planner {
                 .ok_or_else(|| Error::invalid("acted(): call reset(obs) first"))?;
             h.act(&game, action, obs)?;
             n.readings = 0;
+            n.batch = None;
             self.belief = Some(h.current().belief());
             return Ok(());
         }
@@ -371,6 +383,7 @@ impl Planner {
                 .ok_or_else(|| Error::invalid("env_moved(): call reset(obs) first"))?;
             h.env_moved(&game, obs)?;
             n.readings = 0;
+            n.batch = None;
             self.belief = Some(h.current().belief());
             return Ok(());
         }
@@ -397,6 +410,210 @@ impl Planner {
             action,
             fallback: kind == NoisyKind::Fallback,
         }
+    }
+
+    /// The moves to wait with while answers are on their way: allow(C_δ) (safe for every
+    /// state of C_δ, so the decision's risk stays within δ), narrowed to the actions of f_P
+    /// on the longest prefix of the weight order where f_P is defined, when some of them are
+    /// in allow(C_δ) — waiting moves towards progress for the likeliest states.
+    fn waiting_moves(&self, post: &Posterior, credible: &[u32]) -> Vec<u32> {
+        let tables = self.controller.tables();
+        let mode = self.controller.mode();
+        let wait = tables.allowed_actions(credible);
+        if wait.len() < 2 {
+            return wait;
+        }
+        let order = post.order();
+        for len in (1..=order.len()).rev() {
+            let mut prefix: Vec<u32> = order[..len].iter().map(|&i| post.states()[i]).collect();
+            prefix.sort_unstable();
+            if let Some(support) = tables.support(&prefix, mode) {
+                let both: Vec<u32> = wait
+                    .iter()
+                    .copied()
+                    .filter(|a| support.contains(a))
+                    .collect();
+                if !both.is_empty() {
+                    return both;
+                }
+                break;
+            }
+        }
+        wait
+    }
+
+    /// Book a reading of `sensor` (pending when `late`).
+    fn noisy_sense(&mut self, sensor: u32, depth: u32, now: u64, late: bool) -> Decision {
+        if let Some(n) = &mut self.noisy {
+            n.readings += 1;
+            n.ledger.readings += 1;
+            if late {
+                n.pending.push((sensor, now));
+            }
+        }
+        Decision::Sense { sensor, depth }
+    }
+
+    /// The queries to issue at this system turn when f_P(C_δ) is undefined and f_S(C_δ)
+    /// asks a sensor whose answer arrives `delay` rounds late (docs/noisy.md, "Delays").
+    ///
+    /// A non-adaptive f_S: the answers cannot steer the next query, so the queries are
+    /// chosen together on C_δ, the belief they refine. C_δ is split into cells by the
+    /// truth of the sensors already asked this round (`asked`) and of those planned; the
+    /// heaviest cell X that is not *settled* gets one more sensor — f_S(X) when f_P(X) is
+    /// undefined, else the sensor splitting X most evenly (ties by index) — until every
+    /// cell is settled or `room` queries are planned. X is settled when it is one state,
+    /// has no usable splitting sensor, or f_P is defined on X and on every belief its
+    /// answers can meet after `delay` rounds ([`Planner::stale_ok`]). Sensors must be
+    /// enabled on the whole support of `post`. A noisy sensor is asked [`repeats`] times
+    /// (independent answers), since no later answer of this round can confirm it.
+    /// O(room · (cells · |C_δ| · sensors + forecast)).
+    fn plan_batch(
+        &mut self,
+        post: &Posterior,
+        credible: &[u32],
+        asked: &[u32],
+        delay: u32,
+        room: usize,
+        risk: f64,
+    ) -> Vec<u32> {
+        let game = self.game().clone();
+        let tables = self.controller.tables().clone();
+        let mode = self.controller.mode();
+        let sensors = &game.sensors;
+        let usable: Vec<bool> = (0..sensors.len())
+            .map(|i| post.states().iter().all(|&q| sensors.is_enabled(i, q)))
+            .collect();
+        let wait = tables.allowed_actions(credible);
+        let split = |cells: Vec<Vec<u32>>, s: usize| -> Vec<Vec<u32>> {
+            let mut out = Vec::with_capacity(cells.len() * 2);
+            for c in cells {
+                let (t, f): (Vec<u32>, Vec<u32>) = c.iter().partition(|&&q| sensors.is_true(s, q));
+                out.extend([t, f].into_iter().filter(|x| !x.is_empty()));
+            }
+            out
+        };
+        let mut cells = vec![credible.to_vec()];
+        let mut used: Vec<u32> = asked.to_vec();
+        for &s in asked {
+            cells = split(cells, s as usize);
+        }
+        let mut settled: Vec<Vec<u32>> = Vec::new();
+        let mut planned = Vec::new();
+        while planned.len() < room {
+            // The heaviest unsettled cell.
+            let mut best: Option<(usize, f64)> = None;
+            for (i, c) in cells.iter().enumerate() {
+                if settled.contains(c) {
+                    continue;
+                }
+                let m = post.mass(c);
+                if best.is_none_or(|(_, bm)| m > bm) {
+                    best = Some((i, m));
+                }
+            }
+            let Some((i, _)) = best else { break };
+            let x = cells[i].clone();
+            let defined = tables.support(&x, mode).is_some();
+            if x.len() == 1 || (defined && self.stale_ok(&x, &wait, delay)) {
+                settled.push(x);
+                continue;
+            }
+            let mut pick = None;
+            if !defined {
+                if let SensingAnswer::Sense { sensor, .. } =
+                    self.controller.sensing_query(&Belief::new(x.clone()))
+                {
+                    if usable[sensor as usize] && !used.contains(&sensor) {
+                        pick = Some(sensor);
+                    }
+                }
+            }
+            if pick.is_none() {
+                let mut top = 0;
+                for (s, &ok) in usable.iter().enumerate() {
+                    if !ok || used.contains(&(s as u32)) {
+                        continue;
+                    }
+                    let t = x.iter().filter(|&&q| sensors.is_true(s, q)).count();
+                    let even = t.min(x.len() - t);
+                    if even > top {
+                        top = even;
+                        pick = Some(s as u32);
+                    }
+                }
+            }
+            let Some(s) = pick else {
+                settled.push(x);
+                continue;
+            };
+            used.push(s);
+            let r = repeats(sensors, s as usize, risk).min(room - planned.len());
+            planned.extend(std::iter::repeat_n(s, r));
+            cells = split(cells, s as usize);
+        }
+        planned
+    }
+
+    /// Is f_P defined on every belief that cell `x` (the current states an answer leaves)
+    /// can become after `delay` rounds? The forecast follows every action the planner may
+    /// take: `first` (allow(C_δ), the waiting moves) in the first round, allow(Y) after,
+    /// then the environment's moves up to the next system turn, splitting by observation.
+    /// At most [`FORECAST_CAP`] beliefs are followed (beyond: not settled).
+    fn stale_ok(&self, x: &[u32], first: &[u32], delay: u32) -> bool {
+        let game = self.game();
+        let tables = self.controller.tables();
+        let mode = self.controller.mode();
+        let g = &game.graph.graph;
+        let by_obs = |states: Vec<u32>| -> Vec<Vec<u32>> {
+            let mut v = states;
+            v.sort_unstable_by_key(|&q| (game.graph.obs[q as usize], q));
+            v.dedup();
+            v.chunk_by(|a, b| game.graph.obs[*a as usize] == game.graph.obs[*b as usize])
+                .map(<[u32]>::to_vec)
+                .collect()
+        };
+        let mut beliefs = vec![x.to_vec()];
+        for round in 0..delay {
+            let mut next = Vec::new();
+            for y in &beliefs {
+                let acts = if round == 0 {
+                    first.to_vec()
+                } else {
+                    tables.allowed_actions(y)
+                };
+                for a in acts {
+                    let moved: Vec<u32> = y.iter().filter_map(|&q| g.successor(q, a)).collect();
+                    let mut frontier = by_obs(moved);
+                    // The environment's moves up to the next system turn (bounded).
+                    for _ in 0..8 {
+                        if frontier
+                            .iter()
+                            .all(|z| z.iter().all(|&q| game.owner(q) == Player::System))
+                        {
+                            break;
+                        }
+                        let mut after = Vec::new();
+                        for z in frontier {
+                            if z.iter().any(|&q| game.owner(q) == Player::System) {
+                                return false;
+                            }
+                            let succ = z.iter().flat_map(|&q| g.edges(q).map(|e| g.dst(e)));
+                            after.extend(by_obs(succ.collect()));
+                        }
+                        frontier = after;
+                    }
+                    next.extend(frontier);
+                    if next.len() > FORECAST_CAP {
+                        return false;
+                    }
+                }
+            }
+            next.sort_unstable();
+            next.dedup();
+            beliefs = next;
+        }
+        beliefs.iter().all(|y| tables.support(y, mode).is_some())
     }
 
     /// The risk-bounded rule (module docs of [`crate::noisy`]).
@@ -461,20 +678,36 @@ impl Planner {
                         .states()
                         .iter()
                         .all(|&q| game.sensors.is_enabled(sensor as usize, q));
-                    let late = game.sensors.delay(sensor as usize) > 0;
-                    if usable && (!late || !pending.contains(&(sensor, now))) {
-                        if let Some(n) = &mut self.noisy {
-                            n.readings += 1;
-                            n.ledger.readings += 1;
-                            if late {
-                                n.pending.push((sensor, now));
-                            }
-                        }
-                        return Ok(Decision::Sense { sensor, depth });
+                    let delay = game.sensors.delay(sensor as usize);
+                    if usable && delay == 0 {
+                        return Ok(self.noisy_sense(sensor, depth, now, false));
                     }
                     if usable {
-                        // The answer is on its way: wait with a move safe for all of C_δ.
-                        let wait = tables.allowed_actions(&credible);
+                        // A late sensor: issue this round's batch of queries (planned on the
+                        // current belief, for the belief their answers will meet), one per
+                        // decision; once it is issued, wait with a move safe for all of C_δ.
+                        let stale = self.noisy.as_ref().and_then(|n| n.batch.clone());
+                        let mut batch = match stale {
+                            Some((r, b)) if r == now => b,
+                            _ => {
+                                let asked: Vec<u32> = pending
+                                    .iter()
+                                    .filter(|p| p.1 == now)
+                                    .map(|p| p.0)
+                                    .collect();
+                                let room = (budget - readings) as usize;
+                                self.plan_batch(&post, &credible, &asked, delay, room, risk)
+                            }
+                        };
+                        let next = (!batch.is_empty()).then(|| batch.remove(0));
+                        if let Some(n) = &mut self.noisy {
+                            n.batch = Some((now, batch));
+                        }
+                        if let Some(s) = next {
+                            let late = game.sensors.delay(s as usize) > 0;
+                            return Ok(self.noisy_sense(s, depth, now, late));
+                        }
+                        let wait = self.waiting_moves(&post, &credible);
                         if !wait.is_empty() {
                             return Ok(self.noisy_act(&wait, outside, NoisyKind::Wait));
                         }
@@ -526,4 +759,27 @@ impl Planner {
         }
         Ok(self.noisy_act(&actions, outside, NoisyKind::Fallback))
     }
+}
+
+/// How often a batch asks sensor `i` in one round: the consistent readings that take the
+/// odds of its two sides from even to (1 − δ) : δ, ⌈ln((1 − δ)/δ) / λ⌉ with λ = the smaller
+/// log-likelihood ratio of one reading, min(ln((1 − fn)/fp), ln((1 − fp)/fn)); 1 for an exact
+/// sensor or a likelihood table, at most 8.
+fn repeats(sensors: &crate::game::sensors::Sensors, i: usize, risk: f64) -> usize {
+    use crate::game::sensors::Likelihood;
+    let Some(Likelihood::Rates {
+        false_positive: fp,
+        false_negative: fneg,
+    }) = sensors.error(i).map(|e| &e.likelihood)
+    else {
+        return 1;
+    };
+    if *fp == 0.0 || *fneg == 0.0 || risk <= 0.0 {
+        return 1;
+    }
+    let lambda = ((1.0 - fneg) / fp).ln().min(((1.0 - fp) / fneg).ln());
+    if lambda <= 0.0 {
+        return 1;
+    }
+    (((1.0 - risk) / risk).ln() / lambda).ceil().clamp(1.0, 8.0) as usize
 }

@@ -8,8 +8,11 @@
 //! Noisy sensors: the answer of a sensor with an error model is drawn from its likelihood at
 //! the true state, from its own stream of the seed (stream 2; the environment draws from
 //! stream 1, the planner from its own seed), so a run whose sensors are exact draws nothing
-//! more and is the same run as before. A late answer is handed to the planner, with its age,
-//! after the physical step at which it is due.
+//! //! more and is the same run as before. Delays count *rounds*: a round is one physical system
+//! action followed by the environment's moves up to the next system turn. The answer to a
+//! query made at the system turn of round t is handed to the planner, with its age d, at the
+//! system turn of round t + d, before that turn's first decision (d = 1: the next system turn,
+//! d = 2: the one after; the sensing steps of a turn do not advance the clock).
 //!
 //! Crashes: a crash is a physical step after which the true state is outside Win₁ (a doomed
 //! state of the product, after a violation of a safety part such as `G !crash`, is never in
@@ -152,9 +155,10 @@ pub fn simulate(
     noise.set_stream(2);
     let sol = planner.solution().clone();
     let ledger0 = planner.ledger().cloned().unwrap_or_default();
-    // Late answers: (due physical step, sensor, answer, physical step of the query).
+    // Late answers: (due round, sensor, answer, round of the query).
     let mut late: Vec<(u64, u32, u32, u64)> = Vec::new();
-    let mut phys: u64 = 0;
+    // Rounds so far: physical system actions.
+    let mut rounds: u64 = 0;
     let init = &game.graph.initial;
     let mut q = match initial_state {
         Some(q) => {
@@ -180,6 +184,7 @@ pub fn simulate(
     while t.kind.len() < steps {
         match game.owner(q) {
             Player::System => {
+                deliver(planner, &mut late, rounds, &mut t)?;
                 let t0 = Instant::now();
                 let d = planner.decide();
                 let dt = t0.elapsed().as_nanos() as u64;
@@ -210,7 +215,7 @@ pub fn simulate(
                         if delay == 0 {
                             planner.sensed_answer(sensor, answer, 0)?;
                         } else {
-                            late.push((phys + u64::from(delay), sensor, answer, phys));
+                            late.push((rounds + u64::from(delay), sensor, answer, rounds));
                         }
                         let p = phase.get_or_insert((depth, 0));
                         p.1 += 1;
@@ -243,7 +248,7 @@ pub fn simulate(
                         let was = sol.is_winning(q);
                         q = nq;
                         planner.acted(action, game.graph.obs[q as usize])?;
-                        phys += 1;
+                        rounds += 1;
                         t.push(
                             StepKind::System,
                             action,
@@ -258,7 +263,6 @@ pub fn simulate(
                         if was && !sol.is_winning(q) {
                             t.crash_steps.push(t.kind.len() as u32 - 1);
                         }
-                        deliver(planner, &mut late, phys, &mut t)?;
                         t.record(planner, record_beliefs)?;
                     }
                 }
@@ -280,7 +284,6 @@ pub fn simulate(
                 let was = sol.is_winning(q);
                 q = nq;
                 planner.env_moved(game.graph.obs[q as usize])?;
-                phys += 1;
                 t.push(
                     StepKind::Environment,
                     a,
@@ -295,7 +298,6 @@ pub fn simulate(
                 if was && !sol.is_winning(q) {
                     t.crash_steps.push(t.kind.len() as u32 - 1);
                 }
-                deliver(planner, &mut late, phys, &mut t)?;
                 t.record(planner, record_beliefs)?;
             }
         }
@@ -332,7 +334,7 @@ fn draw_answer(game: &Game, i: usize, q: u32, rng: &mut ChaCha8Rng) -> u32 {
     last
 }
 
-/// Hand the planner the late answers due at physical step `now`, in query order.
+/// Hand the planner the late answers due at round `now` (at its system turn), in query order.
 fn deliver(
     planner: &mut Planner,
     late: &mut Vec<(u64, u32, u32, u64)>,

@@ -210,7 +210,7 @@ impl Planner {
         self.inner.is_noisy()
     }
 
-    /// Answer `answer` of sensor `sensor`, queried `age` physical steps ago.
+    /// Answer `answer` of sensor `sensor`, queried `age` rounds ago.
     fn sensed_answer(
         &mut self,
         sensor: &Bound<'_, PyAny>,
@@ -268,7 +268,7 @@ impl Planner {
         self.inner.noise().map(|n| n.risk)
     }
 
-    /// Late answers awaited: (sensor index, physical steps since the query).
+    /// Late answers awaited: (sensor index, rounds since the query).
     #[getter]
     fn pending(&self) -> Vec<(u32, u64)> {
         self.inner.pending()

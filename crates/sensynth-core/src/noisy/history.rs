@@ -1,4 +1,9 @@
 //! Late answers: the last D physical steps of a run, re-applied when an answer arrives late.
+//!
+//! A physical step (a *round*) is one system action followed by the environment's moves up
+//! to the next system turn. An answer to a query made at the system turn of round t arrives
+//! d rounds later, at the system turn of round t + d (before that turn's decision): d = 1 is
+//! the next system turn, d = 2 the one after.
 
 use super::{EnvModel, Posterior};
 use crate::error::{Error, Result};
@@ -21,15 +26,17 @@ struct Step {
     input: Option<Input>,
 }
 
-/// The posterior with the last `window` physical steps kept, so that an answer `age` ≤
-/// `window` steps late is applied where its query was made: the posterior at the start of
-/// that step, its answers with the late one added, then every input since, re-applied in
-/// order. Cost O(age · support · degree) per late answer.
+/// The posterior with the inputs of the last `window` rounds kept, so that an answer `age` ≤
+/// `window` rounds late is applied where its query was made: the posterior at the start of
+/// that input step, its answers with the late one added, then every input since, re-applied
+/// in order. Cost O(inputs since the query · support · degree) per late answer.
 #[derive(Clone, Debug)]
 pub struct History {
+    /// One entry per input (system action or environment move), the current step last.
     steps: VecDeque<Step>,
     window: usize,
     current: Posterior,
+    /// Rounds so far (system actions).
     now: u64,
     env: EnvModel,
 }
@@ -58,13 +65,40 @@ impl History {
         &self.current
     }
 
-    /// Physical steps so far.
+    /// Rounds so far (system actions applied).
     #[inline]
     pub fn now(&self) -> u64 {
         self.now
     }
 
-    /// Answer `answer` of sensor `sensor`, queried `age` physical steps ago.
+    /// Rounds whose inputs are kept (at most the window).
+    fn kept_rounds(&self) -> usize {
+        self.steps
+            .iter()
+            .filter(|s| matches!(s.input, Some(Input::Action { .. })))
+            .count()
+    }
+
+    /// The index of the step at which a query `age` rounds ago was made: the step ended by
+    /// the age-th system action counted back from now (the current step for age 0).
+    fn step_of(&self, age: usize) -> Option<usize> {
+        if age == 0 {
+            return Some(self.steps.len() - 1);
+        }
+        let mut seen = 0;
+        for j in (0..self.steps.len() - 1).rev() {
+            if matches!(self.steps[j].input, Some(Input::Action { .. })) {
+                seen += 1;
+                if seen == age {
+                    return Some(j);
+                }
+            }
+        }
+        None
+    }
+
+    /// Answer `answer` of sensor `sensor`, queried `age` rounds ago (at the system turn of
+    /// round now − age).
     pub fn read(&mut self, game: &Game, sensor: u32, answer: u32, age: u32) -> Result<()> {
         if age == 0 {
             self.current = self.current.after_reading(game, sensor as usize, answer)?;
@@ -73,21 +107,19 @@ impl History {
             }
             return Ok(());
         }
-        let age = age as usize;
-        if age >= self.steps.len() {
+        let Some(at) = self.step_of(age as usize) else {
             return Err(Error::invalid(format!(
-                "sensed(): an answer {age} physical steps late, but the planner keeps {} (the largest sensor delay)",
-                self.steps.len() - 1
+                "sensed(): an answer {age} physical steps late, but the planner keeps {} (the largest sensor delay, or the steps so far)",
+                self.kept_rounds()
             )));
-        }
-        let at = self.steps.len() - 1 - age;
+        };
         // Checked first on the posterior of that step, so that a bad answer changes nothing.
         let mut p = self.steps[at].before.clone();
         for &(s, a) in &self.steps[at].readings {
             p = p.after_reading(game, s as usize, a)?;
         }
         p = p.after_reading(game, sensor as usize, answer)?;
-        let mut rebuilt: Vec<Posterior> = Vec::with_capacity(age);
+        let mut rebuilt: Vec<Posterior> = Vec::with_capacity(self.steps.len() - at);
         for j in at..self.steps.len() - 1 {
             let input = self.steps[j].input.ok_or_else(|| {
                 Error::invalid("History: a past step without its input (internal)")
@@ -118,11 +150,22 @@ impl History {
             readings: Vec::new(),
             input: None,
         });
-        while self.steps.len() > self.window + 1 {
+        // Drop the oldest step while the later ones still hold `window` system actions.
+        while self.steps.len() > 1
+            && self
+                .steps
+                .iter()
+                .skip(1)
+                .filter(|s| matches!(s.input, Some(Input::Action { .. })))
+                .count()
+                >= self.window
+        {
             self.steps.pop_front();
         }
         self.current = next;
-        self.now += 1;
+        if matches!(input, Input::Action { .. }) {
+            self.now += 1;
+        }
     }
 
     /// The system applied `action` and observed `obs`.

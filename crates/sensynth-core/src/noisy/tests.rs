@@ -287,14 +287,15 @@ fn late_answers_equal_answers_in_order() {
             if g.owner(q) == Player::System && rng.random_bool(0.4) {
                 let i = rng.random_range(0..g.sensors.len());
                 let ans = rng.random_range(0..2u32);
-                // Deliver it 0 to 3 steps late: insert it in the log at its query.
+                // Deliver it 0 to 3 rounds late: insert it in the log at its query.
                 let age = rng.random_range(0..4u32).min(h.now() as u32);
-                // The query happened `age` physical steps ago: find that point in the log.
+                // The query happened `age` rounds ago, at the system turn ended by the
+                // age-th system action counted back: just before that action in the log.
                 let mut seen = 0;
                 let mut pos = log.len();
                 while seen < age {
                     pos -= 1;
-                    if log[pos].is_ok() {
+                    if matches!(log[pos], Ok((Some(_), _))) {
                         seen += 1;
                     }
                 }
