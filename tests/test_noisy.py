@@ -3,12 +3,14 @@ Markov-chain computation, validation of error models, the scenario keys."""
 
 from __future__ import annotations
 
+import json
 from functools import cache
 
 import numpy as np
 import pytest
 
 import sensynth as ss
+from sensynth import _core
 from sensynth.errors import InvalidArgumentError, ModelError
 from sensynth.game import Game, Player
 from sensynth.gridworld import Scenario
@@ -319,3 +321,91 @@ def test_pending_ages_count_rounds() -> None:
     assert asked >= 1 and p.pending == [("h", 0)] * asked
     p.acted(d.action, int(game.obs[2 if d.action == "a0" else 3]))
     assert p.pending == [("h", 1)] * asked  # one system action: one round
+
+
+# -- likelihood tables in files ---------------------------------------------------------------
+
+ROWS = [[0.7, 0.2, 0.1], [0.1, 0.3, 0.6]]
+
+
+def test_json_likelihood_tables_round_trip(tmp_path) -> None:
+    """A three-answer table keyed by the truth loads as that per-state table, and saves back."""
+    game = _door_game(0)
+    path = tmp_path / "door.json"
+    ss.save(game, path)
+    doc = json.loads(path.read_text())
+    doc["sensors"][0].pop("false_positive")
+    doc["sensors"][0].pop("false_negative")
+    doc["sensors"][0]["likelihood"] = ROWS
+    doc["sensors"][0]["delay"] = 1
+    path.write_text(json.dumps(doc))
+    g = ss.load(path)
+    err = g.sensor_errors[0]
+    assert err["answers"] == 3 and err["delay"] == 1
+    truth = g.sensor_truth("h")
+    for q in range(g.num_states):
+        for j in range(3):
+            want = ROWS[int(truth[q])][j]
+            assert _core.sensor_likelihood(g.core, 0, q, j) == pytest.approx(want)
+    ss.save(g, tmp_path / "back.json")
+    assert json.loads((tmp_path / "back.json").read_text())["sensors"][0]["likelihood"] == ROWS
+    assert ss.load(tmp_path / "back.json").sensor_errors == g.sensor_errors
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        ([[0.5, 0.5]], "expected two rows"),
+        ([[0.5, 0.5], [0.2, 0.3, 0.5]], "one length k"),
+        ([[0.5, 0.6], [0.5, 0.5]], "row for false sums to 1.1"),
+        ([[1.5, -0.5], [0.5, 0.5]], "not a probability"),
+        ([[1.0], [1.0]], "1 answers"),
+    ],
+)
+def test_json_likelihood_errors(tmp_path, rows, message) -> None:
+    path = tmp_path / "door.json"
+    ss.save(_door_game(0), path)
+    doc = json.loads(path.read_text())
+    doc["sensors"][0].pop("false_positive")
+    doc["sensors"][0].pop("false_negative")
+    doc["sensors"][0]["likelihood"] = rows
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ss.FormatError, match=message) as e:
+        ss.load(path)
+    assert "\n" not in str(e.value) and "sensors" in str(e.value)
+    doc["sensors"][0]["false_positive"] = 0.1
+    doc["sensors"][0]["likelihood"] = ROWS
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ss.FormatError, match="either"):
+        ss.load(path)
+
+
+def test_scenario_likelihood_tables() -> None:
+    base = Scenario.default(5).to_toml()
+    text = base.replace(
+        "[task]",
+        "[sensors.overrides]\nsmell_1_1 = { likelihood = [[0.9, 0.1], [0.2, 0.8]], delay = 2 }"
+        "\n\n[task]",
+    ).replace('cells = "all"', 'cells = "all"\nlikelihood = [[0.95, 0.05], [0.1, 0.9]]')
+    sc = Scenario.from_text(text, source="n.toml")
+    assert sc.noise.likelihood == ((0.95, 0.05), (0.1, 0.9))
+    assert Scenario.from_text(sc.to_toml(), source="n.toml") == sc
+    game = sc.game()
+    i = game.sensor_names.index("smell_1_1")
+    truth = game.sensor_truth("smell_1_1")
+    q1, q0 = int(np.flatnonzero(truth)[0]), int(np.flatnonzero(~truth)[0])
+    assert _core.sensor_likelihood(game.core, i, q1, 1) == pytest.approx(0.8)
+    assert _core.sensor_likelihood(game.core, i, q0, 1) == pytest.approx(0.1)
+    assert _core.sensor_likelihood(game.core, 0, q0, 1) == pytest.approx(0.05)
+    assert game.sensor_errors[i]["delay"] == 2
+    # Rates from the table: the same posterior law as the equivalent rates.
+    rated = Scenario.default(5).game().with_sensor_errors(false_positive=0.05, false_negative=0.1)
+    assert _core.sensor_likelihood(rated.core, 0, q0, 1) == pytest.approx(0.05)
+    with pytest.raises(ModelError, match=r"sensors\.likelihood.*sums to") as e:
+        Scenario.from_text(text.replace("[0.1, 0.9]]\n", "[0.1, 0.8]]\n"), source="n.toml")
+    assert "\n" not in str(e.value)
+    with pytest.raises(ModelError, match="either"):
+        Scenario.from_text(
+            text.replace("{ likelihood", "{ false_positive = 0.1, likelihood"),
+            source="n.toml",
+        )

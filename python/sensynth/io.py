@@ -49,9 +49,11 @@ from pydantic import (
 from pydantic_core import ErrorDetails, PydanticCustomError
 from typing_extensions import NotRequired, TypedDict
 
+from . import _core
 from .errors import FormatError, InvalidArgumentError, SensynthError, SpecError
 from .game import Arena, Game, Player, Sensor, product
 from .ltl import Automaton, from_hoa
+from .noisy import as_truth_rows, per_state, truth_rows
 from .schema import JSON, Key, Where, decode_utf8, describe, no_null, one_line
 from .schema import schema_error as _schema_error
 
@@ -132,6 +134,7 @@ class _Sensor(TypedDict):
     false_positive: NotRequired[Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]]
     false_negative: NotRequired[Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]]
     delay: NotRequired[Annotated[StrictInt, Field(ge=0, le=64)]]
+    likelihood: NotRequired[list[list[StrictFloat | StrictInt]]]
 
 
 class _HeaderDoc(BaseModel):
@@ -745,11 +748,24 @@ def load(path: str | Path, *, max_states: int | None = None, max_memory: int | N
             accepting=np.array([s.get("accepting", False) for s in doc.states], dtype=bool),
             doomed=np.array([s.get("doomed", False) for s in doc.states], dtype=bool),
         )
-    noisy = {
-        s["name"]: {k: s[k] for k in ("false_positive", "false_negative", "delay") if k in s}  # type: ignore[literal-required]
-        for s in doc.sensors
-        if any(k in s for k in ("false_positive", "false_negative", "delay"))
-    }
+    noisy: dict[str, dict[str, Any]] = {}
+    for i, s in enumerate(doc.sensors):
+        keys = ("false_positive", "false_negative", "delay")
+        entry: dict[str, Any] = {k: s[k] for k in keys if k in s}  # type: ignore[literal-required]
+        if "likelihood" in s:
+            if "false_positive" in s or "false_negative" in s:
+                raise where.error(
+                    FormatError,
+                    ("sensors", i, "likelihood"),
+                    "give either false_positive/false_negative or likelihood, not both",
+                )
+            try:
+                rows = truth_rows(s["likelihood"])
+            except InvalidArgumentError as e:
+                raise where.error(FormatError, ("sensors", i, "likelihood"), str(e)) from None
+            entry["likelihood"] = per_state(rows, game.sensor_truth(s["name"]))
+        if entry:
+            noisy[s["name"]] = entry
     if noisy:
         with _in_file(where, "sensors"):
             game = game.with_sensor_errors(overrides=noisy)
@@ -789,12 +805,26 @@ def game_to_dict(game: Game) -> dict[str, Any]:
         if not en.all():
             entry["enabled"] = np.flatnonzero(en).tolist()
         sensors.append(entry)
-    for entry, err in zip(sensors, game.sensor_errors, strict=False):
+    for i, (entry, err) in enumerate(zip(sensors, game.sensor_errors, strict=False)):
         if err["table"] is not None:
-            raise InvalidArgumentError(
-                f"save(): sensor {entry['name']!r} has a likelihood table, which the JSON "
-                "format does not hold (rates and delays only)"
+            truth = game.sensor_truth(entry["name"])
+            k = int(err["answers"])
+            table = np.array(
+                [
+                    [_core.sensor_likelihood(game.core, i, q, j) for j in range(k)]
+                    for q in range(game.num_states)
+                ]
             )
+            rows = as_truth_rows(table, truth)
+            if rows is None:
+                raise InvalidArgumentError(
+                    f"save(): sensor {entry['name']!r} has a likelihood table that is not a "
+                    "function of its truth (the JSON format keys tables by the truth)"
+                )
+            entry["likelihood"] = rows
+            if err["delay"]:
+                entry["delay"] = err["delay"]
+            continue
         for k in ("false_positive", "false_negative", "delay"):
             if err[k]:
                 entry[k] = err[k]

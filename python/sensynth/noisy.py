@@ -3,7 +3,8 @@ r"""Noisy and delayed sensors: error models, and the statistics of a run against
 A sensor's error model gives the distribution of its answer at each state: a false-positive
 rate (P(answer true | φ fails)) and a false-negative rate (P(answer false | φ holds)), or more
 generally a likelihood table of k answers per state; answers to repeated queries in the same
-state are independent. An answer may arrive ``delay`` physical steps after the query.
+state are independent. An answer may arrive ``delay`` rounds after the query (a round: one
+system action and the environment's moves up to the next system turn).
 
 On a game with such a sensor the planner keeps a posterior over its belief (the support stays
 exact: an answer removes only the states where its likelihood is 0) and acts with f_P on the
@@ -31,8 +32,10 @@ from .schema import suggest
 DEFAULT_RISK: float = _core.DEFAULT_RISK
 #: Default reading budget per decision.
 DEFAULT_READING_BUDGET: int = _core.DEFAULT_READING_BUDGET
-#: Largest delay, in physical steps.
+#: Largest delay, in rounds.
 MAX_DELAY: int = _core.MAX_DELAY
+#: Most answers of a likelihood table (the core checks it too).
+MAX_ANSWERS: int = 64
 
 
 @dataclass(frozen=True)
@@ -42,7 +45,8 @@ class ErrorModel:
     Attributes:
         false_positive: P(answer true | the formula fails), in [0, 1).
         false_negative: P(answer false | the formula holds), in [0, 1); the two sum below 1.
-        delay: Physical steps between the query and its answer.
+        delay: Rounds between the query and its answer (a round: one system action and the
+            environment's moves after it).
         likelihood: Instead of the rates, a (states × k) table: P(answer j | state q) (rows
             sum to 1; states that read the same truth key share a row).
     """
@@ -131,6 +135,72 @@ def error_models(
     return [out[n] for n in sensor_names]
 
 
+def truth_rows(value: Any) -> np.ndarray:
+    """A likelihood table keyed by the sensor's truth, as written in files.
+
+    Two rows,
+    ``[[P(0 | φ fails), ..., P(k-1 | φ fails)], [P(0 | φ holds), ..., P(k-1 | φ holds)]]``
+    (for a yes/no sensor answer 0 is "no" and 1 "yes": rates fp, fn are
+    ``[[1 - fp, fp], [fn, 1 - fn]]``). Returned as a (2, k) float array.
+
+    Raises:
+        InvalidArgumentError: Not two rows of one length k in [2, 64] of numbers in [0, 1]
+            each summing to 1 (within 1e-9); the message is one line.
+    """
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise InvalidArgumentError(
+            "likelihood: expected two rows, [[P(answer | false)...], [P(answer | true)...]]"
+        )
+    rows = []
+    for name, row in zip(("false", "true"), value, strict=True):
+        if not isinstance(row, (list, tuple)) or any(
+            isinstance(p, bool) or not isinstance(p, (int, float)) for p in row
+        ):
+            raise InvalidArgumentError(f"likelihood: the row for {name} must be a list of numbers")
+        rows.append([float(p) for p in row])
+    k = len(rows[0])
+    if len(rows[1]) != k:
+        raise InvalidArgumentError(
+            f"likelihood: the rows have {k} and {len(rows[1])} answers (one length k)"
+        )
+    if not 2 <= k <= MAX_ANSWERS:
+        raise InvalidArgumentError(f"likelihood: {k} answers (2 to {MAX_ANSWERS})")
+    for name, row in zip(("false", "true"), rows, strict=True):
+        bad = [p for p in row if not 0.0 <= p <= 1.0]
+        if bad:
+            raise InvalidArgumentError(
+                f"likelihood: the row for {name} has {bad[0]!r}, not a probability in [0, 1]"
+            )
+        if abs(sum(row) - 1.0) > 1e-9:
+            raise InvalidArgumentError(
+                f"likelihood: the row for {name} sums to {sum(row):.12g}, not 1"
+            )
+    return np.array(rows, dtype=np.float64)
+
+
+def per_state(rows: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """A (2, k) truth-keyed table as one row per state (``truth``: the sensor's truth)."""
+    return rows[np.asarray(truth, dtype=bool).astype(np.intp)]
+
+
+def as_truth_rows(table: np.ndarray, truth: np.ndarray) -> list[list[float]] | None:
+    """The two truth-keyed rows of a per-state table.
+
+    None when the rows are not a function of the sensor's truth. A truth value no state has
+    gets the other's row (no state reads it: the per-state table is the same).
+    """
+    truth = np.asarray(truth, dtype=bool)
+    out: list[list[float] | None] = []
+    for t in (False, True):
+        sel = table[truth == t]
+        if len(sel) and not np.all(sel == sel[0]):
+            return None
+        out.append([float(p) for p in sel[0]] if len(sel) else None)
+    if out[0] is None and out[1] is None:
+        return None
+    return [r if r is not None else (out[1] or out[0]) for r in out]  # type: ignore[misc]
+
+
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
     """The Wilson score interval of a binomial proportion (95% by default)."""
     if trials <= 0:
@@ -151,9 +221,13 @@ def crash_rate(crashes: int, steps: int, *, per: int = 1000) -> tuple[float, flo
 __all__ = [
     "DEFAULT_READING_BUDGET",
     "DEFAULT_RISK",
+    "MAX_ANSWERS",
     "MAX_DELAY",
     "ErrorModel",
     "crash_rate",
+    "as_truth_rows",
     "error_models",
+    "per_state",
+    "truth_rows",
     "wilson_interval",
 ]

@@ -43,6 +43,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
 
+import numpy as np
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -62,6 +63,7 @@ from pydantic_core import ErrorDetails, PydanticCustomError
 from ..errors import BudgetError, FormatError, InvalidArgumentError, ModelError, SpecError
 from ..game import Arena, Game, product
 from ..ltl import formula_aps
+from ..noisy import per_state, truth_rows
 from ..schema import (
     TOML,
     Key,
@@ -207,7 +209,12 @@ class _WumpusDoc(BaseModel):
 
 
 Rate = Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]
+#: A likelihood table keyed by a sensor's truth: (row if φ fails, row if φ holds).
+TruthRows = tuple[tuple[float, ...], tuple[float, ...]]
 Delay = Annotated[StrictInt, Field(ge=0, le=MAX_DELAY)]
+
+
+Rows = list[list[StrictFloat | StrictInt]]
 
 
 class _SensorErrorDoc(BaseModel):
@@ -215,6 +222,7 @@ class _SensorErrorDoc(BaseModel):
     false_positive: Rate | None = None
     false_negative: Rate | None = None
     delay: Delay | None = None
+    likelihood: Rows | None = None
 
 
 class _SensorsDoc(BaseModel):
@@ -224,6 +232,7 @@ class _SensorsDoc(BaseModel):
     false_positive: Rate = 0.0
     false_negative: Rate = 0.0
     delay: Delay = 0
+    likelihood: Rows | None = None
     overrides: dict[StrictStr, _SensorErrorDoc] = Field(default_factory=dict)
 
 
@@ -231,35 +240,49 @@ class _SensorsDoc(BaseModel):
 class SensorNoise:
     """The sensors' error model of a scenario: defaults and per-sensor overrides.
 
-    ``overrides`` holds (sensor name, false_positive, false_negative, delay), None where the
-    default applies.
+    ``overrides`` holds (sensor name, false_positive, false_negative, delay, likelihood),
+    None where the default applies. A likelihood is keyed by the sensor's truth: two rows
+    (φ fails, φ holds) of k answer probabilities (:func:`sensynth.noisy.truth_rows`); it
+    replaces the rates.
     """
 
     false_positive: float = 0.0
     false_negative: float = 0.0
     delay: int = 0
-    overrides: tuple[tuple[str, float | None, float | None, int | None], ...] = ()
+    overrides: tuple[tuple[str, float | None, float | None, int | None, TruthRows | None], ...] = ()
+    likelihood: TruthRows | None = None
 
     @property
     def is_exact(self) -> bool:
         """No noise and no delay anywhere?"""
         rates = [(self.false_positive, self.false_negative, self.delay)] + [
-            (fp or 0, fn or 0, d or 0) for _, fp, fn, d in self.overrides
+            (fp or 0, fn or 0, d or 0) for _, fp, fn, d, _ in self.overrides
         ]
-        return all(r == (0, 0, 0) for r in rates)
+        tables = self.likelihood is not None or any(o[4] is not None for o in self.overrides)
+        return not tables and all(r == (0, 0, 0) for r in rates)
 
     def apply(self, game: Game) -> Game:
         """The game with these error models (the game itself when exact)."""
         if self.is_exact:
             return game
-        overrides = {
-            name: {
+        overrides: dict[str, dict[str, Any]] = {}
+        for name, fp, fn, d, rows in self.overrides:
+            entry: dict[str, Any] = {
                 k: v
                 for k, v in (("false_positive", fp), ("false_negative", fn), ("delay", d))
                 if v is not None
             }
-            for name, fp, fn, d in self.overrides
-        }
+            if rows is None and fp is None and fn is None:
+                rows = self.likelihood
+            if rows is not None:
+                entry["likelihood"] = per_state(np.array(rows), game.sensor_truth(name))
+            overrides[name] = entry
+        if self.likelihood is not None:
+            for name in game.sensor_names:
+                if name not in overrides:
+                    overrides[name] = {
+                        "likelihood": per_state(np.array(self.likelihood), game.sensor_truth(name))
+                    }
         return game.with_sensor_errors(
             false_positive=self.false_positive,
             false_negative=self.false_negative,
@@ -755,6 +778,10 @@ def _build(doc: _ScenarioDoc, where: _Where) -> Gridworld:
     return Gridworld(**fields)
 
 
+def _toml_rows(rows: TruthRows) -> str:
+    return "[" + ", ".join("[" + ", ".join(repr(p) for p in r) + "]" for r in rows) + "]"
+
+
 def _noise(doc: _ScenarioDoc, world: Gridworld, where: _Where) -> SensorNoise:
     """The sensors' error model, checked against the world's sensors.
 
@@ -771,14 +798,22 @@ def _noise(doc: _ScenarioDoc, world: Gridworld, where: _Where) -> SensorNoise:
             raise where.error(
                 ModelError, key, f"unknown sensor {name!r}" + suggest(name, names[:50])
             )
+        rows = _rows(o.likelihood, (*key, "likelihood"), where)
+        if rows is not None and (o.false_positive is not None or o.false_negative is not None):
+            raise where.error(
+                ModelError, key, "give either false_positive/false_negative or likelihood"
+            )
         overrides.append(
             (
                 name,
                 None if o.false_positive is None else float(o.false_positive),
                 None if o.false_negative is None else float(o.false_negative),
                 o.delay,
+                rows,
             )
         )
+        if rows is not None:
+            continue
         fp = sd.false_positive if o.false_positive is None else o.false_positive
         fn = sd.false_negative if o.false_negative is None else o.false_negative
         if fp + fn >= 1:
@@ -795,9 +830,27 @@ def _noise(doc: _ScenarioDoc, world: Gridworld, where: _Where) -> SensorNoise:
             f"false_positive + false_negative = {sd.false_positive + sd.false_negative} must "
             "be below 1 (at 1 the answer says nothing, above it inverts the truth)",
         )
+    rows = _rows(sd.likelihood, ("sensors", "likelihood"), where)
+    if rows is not None and (sd.false_positive or sd.false_negative):
+        raise where.error(
+            ModelError,
+            ("sensors", "likelihood"),
+            "give either false_positive/false_negative or likelihood",
+        )
     return SensorNoise(
-        float(sd.false_positive), float(sd.false_negative), sd.delay, tuple(overrides)
+        float(sd.false_positive), float(sd.false_negative), sd.delay, tuple(overrides), rows
     )
+
+
+def _rows(value: list[list[float | int]] | None, key: Key, where: _Where) -> TruthRows | None:
+    """A truth-keyed likelihood table of the scenario, checked (one-line error at ``key``)."""
+    if value is None:
+        return None
+    try:
+        rows = truth_rows(value)
+    except InvalidArgumentError as e:
+        raise where.error(ModelError, key, str(e).removeprefix("likelihood: ")) from None
+    return (tuple(rows[0].tolist()), tuple(rows[1].tolist()))
 
 
 def _toml_str(s: str) -> str:
@@ -924,19 +977,24 @@ class Scenario:
             out.append(f"radius = {w.sensing_radius}")
         n = self.noise
         if n != SensorNoise():
-            out += [
-                f"false_positive = {n.false_positive!r}",
-                f"false_negative = {n.false_negative!r}",
-            ]
+            if n.likelihood is None:
+                out += [
+                    f"false_positive = {n.false_positive!r}",
+                    f"false_negative = {n.false_negative!r}",
+                ]
+            else:
+                out.append(f"likelihood = {_toml_rows(n.likelihood)}")
             out.append(f"delay = {n.delay}")
         if n.overrides:
             out += ["", "[sensors.overrides]"]
-            for name, fp, fn, d in n.overrides:
+            for name, fp, fn, d, rows in n.overrides:
                 parts = [
                     f"{k} = {v!r}"
                     for k, v in (("false_positive", fp), ("false_negative", fn), ("delay", d))
                     if v is not None
                 ]
+                if rows is not None:
+                    parts.append(f"likelihood = {_toml_rows(rows)}")
                 out.append(f"{_toml_str(name)} = {{ {', '.join(parts)} }}")
         out += ["", "[task]", f"ltl = {_toml_str(self.task)}", "", "[run]"]
         out += [f"steps = {self.steps}", f"seed = {self.seed}"]
