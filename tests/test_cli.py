@@ -206,11 +206,42 @@ def test_version(capsys):
     assert code == 0 and out == f"sensynth {sensynth.__version__}\n" and err == ""
 
 
+def test_noisy_options_reach_the_run(capsys):
+    """--false-positive/--false-negative/--delay/--risk/--reading-budget make a noisy run
+    whose figures (text and JSON) are the simulator's for the same game and options."""
+    from sensynth.gridworld import Scenario
+    from sensynth.sim import simulate
+
+    argv = ["wumpus", "--steps", "400", "--seed", "3", "--false-positive", "0.02"]
+    argv += ["--false-negative", "0.03", "--delay", "1", "--risk", "0.01"]
+    argv += ["--reading-budget", "20"]
+    code, out, _ = run(capsys, *argv, "--json")
+    assert code == 0
+    doc = json.loads(out)
+    game, sol = Scenario.default(7).solve()
+    noisy = game.with_sensor_errors(false_positive=0.02, false_negative=0.03, delay=1)
+    s = simulate(noisy, sol, steps=400, seed=3, risk=0.01, reading_budget=20).summary()
+    for k in ("crashes", "readings", "f_visits"):
+        assert doc[k] == s[k], k
+    assert doc["risk_bound"] == pytest.approx(s["risk_bound"], rel=1e-3)
+    assert doc["risk_bound"] > 0 and doc["collisions"] <= doc["crashes"] + 1
+    code, out, _ = run(capsys, *argv)
+    assert code == 0
+    for label in ("crashes", "risk bound", "readings", "visits to F"):
+        assert label in out
+    # Without noise the risk bound is 0 and the run is the exact planner's.
+    code, out, _ = run(capsys, "wumpus", "--steps", "300", "--risk", "0.5", "--json")
+    assert json.loads(out)["risk_bound"] == 0
+
+
 def test_help_names_defaults_and_minimums(capsys):
     code, out, _ = run(capsys, "wumpus", "--help")
     assert code == 0
     for fragment in ("--gif-steps", "default: 100", "--size", "at least 5", "--max-memory"):
         assert fragment in out
+    for fragment in ("--risk", "--false-positive", "--false-negative", "--delay", "0 to 64"):
+        assert fragment in out
+    assert "--reading-budget" in out
 
 
 def _floats(v):

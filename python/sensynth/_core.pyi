@@ -173,10 +173,13 @@ class Act:
 
 class SensingAnswer:
     class Reach(SensingAnswer): ...
+
     class Sense(SensingAnswer):
         sensor: str
         depth: int
+
     class Unsolvable(SensingAnswer): ...
+
     class OverBudget(SensingAnswer):
         nodes: int
 

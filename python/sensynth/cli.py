@@ -70,6 +70,23 @@ def _int_at_least(lo: int, hi: int = INT_MAX) -> Callable[[str], int]:
     return parse
 
 
+def _rate(what: str, lo_open: bool = False) -> Callable[[str], float]:
+    """A number in [0, 1) (or (0, 1) with ``lo_open``), for a rate or a risk."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(v) or v < 0 or v >= 1 or (lo_open and v == 0):
+            interval = "(0, 1)" if lo_open else "[0, 1)"
+            raise argparse.ArgumentTypeError(f"{what} must be in {interval}, got {text!r}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
 def _gib(text: str) -> float:
     try:
         v = float(text)
@@ -320,14 +337,30 @@ ROWS = [
     ("p99_decision_us", "p99 decision (µs)"),
     ("max_sensing_depth", "max sensing depth"),
     ("dead_ends", "dead ends"),
-    ("crashes", "crashes"),
+    ("crashes", "crashes (left Win₁)"),
+    ("collisions", "collisions (robot on a Wumpus)"),
+    ("risk_bound", "risk bound"),
+    ("readings", "readings"),
 ]
 
 
 def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     from .gridworld import experiment
 
-    scenario = scenario.with_options(steps=args.steps, seed=args.seed, mode=args.mode, env=args.env)
+    scenario = scenario.with_options(
+        steps=args.steps,
+        seed=args.seed,
+        mode=args.mode,
+        env=args.env,
+        risk=args.risk,
+        reading_budget=args.reading_budget,
+    )
+    if (args.false_positive, args.false_negative, args.delay) != (None, None, None):
+        scenario = scenario.with_noise(
+            false_positive=args.false_positive,
+            false_negative=args.false_negative,
+            delay=args.delay,
+        )
     if scenario.steps == 0 and (args.plot or args.gif):
         option = "--plot" if args.plot else "--gif"
         raise _UsageError(f"argument {option}: the run has 0 steps; give --steps 1 or more")
@@ -846,6 +879,45 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
         "--env",
         choices=["uniform", "adversarial"],
         help=_help("the Wumpus's policy", default("env", "uniform")),
+    )
+    p.add_argument(
+        "--risk",
+        type=_rate("the risk"),
+        metavar="DELTA",
+        help=_help(
+            "risk δ per decision of the noisy rule (noisy or late sensors only)",
+            default("risk", "0.001"),
+        )
+        + "; in [0, 1)",
+    )
+    p.add_argument(
+        "--false-positive",
+        type=_rate("a false-positive rate"),
+        metavar="P",
+        help="every sensor's P(yes | the Wumpus is not there), in [0, 1) (default: the "
+        "scenario's sensors.false_positive, else 0; per-sensor overrides are kept)",
+    )
+    p.add_argument(
+        "--false-negative",
+        type=_rate("a false-negative rate"),
+        metavar="P",
+        help="every sensor's P(no | the Wumpus is there), in [0, 1); with --false-positive "
+        "below 1 in sum (default: the scenario's sensors.false_negative, else 0)",
+    )
+    p.add_argument(
+        "--delay",
+        type=_int_at_least(0, 64),
+        metavar="D",
+        help="rounds until every sensor's answer arrives, 0 to 64 (default: the scenario's "
+        "sensors.delay, else 0)",
+    )
+    p.add_argument(
+        "--reading-budget",
+        type=_int_at_least(1, 2**32 - 1),
+        metavar="N",
+        help=_help(
+            "most readings per decision of the noisy rule", default("reading_budget", "64"), 1
+        ),
     )
     p.add_argument(
         "--plot",

@@ -385,7 +385,6 @@ def decode_utf8(data: bytes, source: str, hint: str, *, head: str = "not UTF-8 t
         ) from None
 
 
-
 def read_bounded(path: str | Path, limit: int, what: str | None = None) -> bytes:
     """The bytes of a file of at most ``limit`` bytes, read no further.
 
@@ -408,6 +407,7 @@ def read_bounded(path: str | Path, limit: int, what: str | None = None) -> bytes
     if len(data) > limit:
         raise BudgetError(f"{p}: the {what or 'file'} is over {limit // 2**20} MiB")
     return data
+
 
 __all__ = [
     "read_bounded",

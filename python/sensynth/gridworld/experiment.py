@@ -57,6 +57,7 @@ SIMULATION_FIGURES = (
     "p99_decision_us",
     "dead_ends",
     "crashes",
+    "collisions",
     "risk_bound",
     "readings",
     "late_answers",
@@ -124,7 +125,19 @@ class ExperimentResult:
         return out
 
     def crashes(self) -> int:
-        """Steps after which the robot shares a cell with a Wumpus."""
+        """Crashes, as the simulator counts them (``summary()["crashes"]``, docs/noisy.md).
+
+        Steps after which the true state left Win₁ while it was inside before, or whose
+        action or sensor was not enabled at the true state. The risk bound bounds these.
+        """
+        return int(self._simulated().summary()["crashes"])
+
+    def collisions(self) -> int:
+        """Steps after which the robot shares a cell with a Wumpus (the ``crash`` label).
+
+        A collision leaves Win₁ (``G !crash`` is then violated), so it is a crash; a crash
+        need not be a collision (a state from which the Wumpus can force one).
+        """
         sim = self._simulated()
         arena = self.scenario.arena()
         crash = arena.labels[:, arena.props.index("crash")]
@@ -182,7 +195,8 @@ class ExperimentResult:
             "mean_decision_us": s["mean_decision_us"] if s["steps"] else None,
             "p99_decision_us": s["p99_decision_us"] if s["steps"] else None,
             "dead_ends": s["dead_ends"],
-            "crashes": self.crashes(),
+            "crashes": s["crashes"],
+            "collisions": self.collisions(),
             "risk_bound": s["risk_bound"],
             "readings": s["readings"],
             "late_answers": s["late_answers"],

@@ -1090,6 +1090,43 @@ class Scenario:
             )
         return replace(self, **{k: v for k, v in kw.items() if v is not None})
 
+    def with_noise(
+        self,
+        *,
+        false_positive: float | None = None,
+        false_negative: float | None = None,
+        delay: int | None = None,
+    ) -> Scenario:
+        """A copy whose sensors' default error model is changed.
+
+        None keeps a value; the per-sensor overrides are kept; rates replace a default
+        likelihood table.
+
+        Raises:
+            ModelError: The rates sum to 1 or more, or are outside [0, 1), or the delay is
+                outside [0, 64].
+        """
+        n = self.noise
+        fp = n.false_positive if false_positive is None else float(false_positive)
+        fn = n.false_negative if false_negative is None else float(false_negative)
+        d = n.delay if delay is None else int(delay)
+        for what, r in (("false_positive", fp), ("false_negative", fn)):
+            if not 0 <= r < 1:
+                raise ModelError(f"{self.name}: sensors.{what} {r} is not in [0, 1)")
+        if fp + fn >= 1:
+            raise ModelError(
+                f"{self.name}: false_positive + false_negative = {fp + fn} must be below 1 "
+                "(at 1 the answer says nothing, above it inverts the truth)"
+            )
+        if not 0 <= d <= MAX_DELAY:
+            raise ModelError(f"{self.name}: sensors.delay {d} is not in [0, {MAX_DELAY}]")
+        rates = false_positive is not None or false_negative is not None
+        likelihood = None if rates else n.likelihood
+        return replace(
+            self,
+            noise=replace(n, false_positive=fp, false_negative=fn, delay=d, likelihood=likelihood),
+        )
+
     def arena(self, *, max_memory: int | None = None) -> Arena:
         """The arena, built once and kept (within the memory budget, in bytes)."""
         cached = self.__dict__.get("_arena")
