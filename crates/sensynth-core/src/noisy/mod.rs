@@ -25,11 +25,15 @@
 //! a decision is unsafe for the true state is the weight outside the set acted on, at most δ
 //! except at a fallback; over T decisions the union bound gives T·δ.
 //!
-//! Delays ([`History`]). The planner keeps, for the last D physical steps (D the largest
-//! delay), the posterior at the start of each step with the answers applied in it and the
-//! physical input that ended it; a late answer is inserted where its query was made and the
-//! inputs since are re-applied. While an answer is pending the planner waits with an action
-//! of allow(C_δ), safe for every state of C_δ, instead of acting on stale information.
+//! Delays ([`History`]) count rounds: a round is one system action and the environment's
+//! moves up to the next system turn; an answer of delay d to a query made at the system turn
+//! of round t arrives at the system turn of round t + d. The planner keeps the inputs of the
+//! last D rounds (D the largest delay), the posterior at the start of each with the answers
+//! applied in it; a late answer is inserted where its query was made and the inputs since
+//! are re-applied. When f_S(C_δ) asks a late sensor the planner issues a batch of queries
+//! planned on C_δ for the belief their answers will meet d rounds later (a non-adaptive f_S
+//! with a d-round forecast, docs/noisy.md), then waits with an action of allow(C_δ), safe
+//! for every state of C_δ, preferring the actions of f_P on the likeliest states.
 //!
 //! A dead end of C_δ (f_S undefined there) is handled as the exact planner handles one: an
 //! action of allow(C_δ), recorded, or stuck. So with perfect sensors, δ = 0 and an unbounded
