@@ -166,9 +166,11 @@ import sensynth as ss
 from sensynth.gridworld import Scenario
 game = Scenario.default({size}).game()
 r = ss.solve_exact(game, time_limit={limit}, max_sets=10**12, max_antichain=10**12, **{kw!r})
+# VmHWM, not ru_maxrss: the latter keeps the parent's high-water mark across fork + exec.
+hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")][0]
 print(json.dumps(dict(complete=r.complete, sure=r.sure, almost_sure=r.almost_sure,
     sets=r.knowledge_sets, time_s=r.time_s, states=game.num_states,
-    rss=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)))
+    rss=int(hwm.split()[1]) * 1024)))
 """
 
 
@@ -201,7 +203,8 @@ def scaling() -> list[str]:
                 )
                 out = json.loads(p.stdout) if p.returncode == 0 and p.stdout.strip() else None
                 if out is None or not out["complete"]:
-                    why = "time" if out is not None else "memory or crash"
+                    # An allocation past the address-space limit aborts the process.
+                    why = "time" if out is not None else f"memory (exit {p.returncode})"
                     failed = f"{size} ({why})"
                     break
                 best = (size, out)
