@@ -3,6 +3,7 @@
     python bench/decisions.py                          # the default cases, seeds 0..2
     python bench/decisions.py --cases planner16-3w planner64 --seeds 0 1 2 3
     python bench/decisions.py --json /tmp/after.json --against /tmp/before.json
+    python bench/decisions.py --repeat 5          # per decision, the least of 5 timings
 
 Runs the planner cases of ``bench/run.py`` (same scenarios, same environments, 1000 steps,
 a fresh planner per run, so each run pays for its own sensing searches) in every progress
@@ -14,7 +15,9 @@ the decision was taken at).
 Old and new code cannot run in one process, so a comparison is two runs: ``--json`` saves a
 run, ``--against`` prints the ratios old/new next to each row and checks that the digests are
 equal (same seeds, same decisions: same sensing actions, same actions, same traces).
-The machine is shared: rerun when the ratios disagree with each other.
+The machine is shared: each run is repeated (``--repeat``, default 3; the repeats must decide
+alike) and each decision keeps its least time over the repeats, which removes most of the
+time other processes take; rerun when the ratios still disagree with each other.
 """
 
 from __future__ import annotations
@@ -67,7 +70,7 @@ def stats(ns: np.ndarray) -> dict[str, float]:
     }
 
 
-def run_case(name: str, seeds: list[int]) -> dict[str, Any]:
+def run_case(name: str, seeds: list[int], repeat: int) -> dict[str, Any]:
     import sensynth as ss
     from sensynth.gridworld import Scenario
     from sensynth.gridworld.experiment import environment_for
@@ -89,9 +92,15 @@ def run_case(name: str, seeds: list[int]) -> dict[str, Any]:
         totals = {"sensing_actions": 0, "f_visits": 0, "max_belief": 0, "dead_ends": 0}
         run_s = 0.0
         for seed in seeds:
-            t = time.perf_counter()
-            r = ss.simulate(game, sol, steps=sc.steps, seed=seed, mode=mode, env=env)
-            run_s += time.perf_counter() - t
+            runs = []
+            for _ in range(max(1, repeat)):
+                t = time.perf_counter()
+                runs.append(ss.simulate(game, sol, steps=sc.steps, seed=seed, mode=mode, env=env))
+                run_s += time.perf_counter() - t
+            r = runs[0]
+            if len({digest(x) for x in runs}) != 1:
+                raise SystemExit(f"{name} {mode} seed {seed}: the repeats decided differently")
+            least = np.min([x.decision_ns for x in runs], axis=0)
             s = r.summary()
             for k in ("sensing_actions", "f_visits", "dead_ends"):
                 totals[k] += s[k]
@@ -101,7 +110,7 @@ def run_case(name: str, seeds: list[int]) -> dict[str, Any]:
             b0 = int(np.sum(game.obs[game.initial] == game.obs[q0]))
             before = np.concatenate([[b0], r.belief_size[:-1]]).astype(np.int64)
             dec = r.kind != ss.sim.ENVIRONMENT
-            times.append(r.decision_ns[dec].astype(np.int64))
+            times.append(least[dec].astype(np.int64))
             sizes.append(before[dec])
             digests.append(digest(r))
         ns, sz = np.concatenate(times), np.concatenate(sizes)
@@ -114,7 +123,7 @@ def run_case(name: str, seeds: list[int]) -> dict[str, Any]:
         out[mode] = {
             **stats(ns),
             **totals,
-            "run_s": run_s,
+            "run_s": run_s / max(1, repeat),
             "digest": hashlib.sha256("".join(digests).encode()).hexdigest()[:16],
             "buckets": buckets,
         }
@@ -178,13 +187,14 @@ def main() -> int:
     planner_cases = [n for n, (k, _, _) in CASES.items() if k == "planner"]
     ap.add_argument("--cases", nargs="*", default=DEFAULT_CASES, choices=planner_cases)
     ap.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2])
+    ap.add_argument("--repeat", type=int, default=3, help="runs per seed (least time kept)")
     ap.add_argument("--json", help="save the run here")
     ap.add_argument("--against", help="a run saved with --json: print old/new ratios")
     args = ap.parse_args()
     rows = []
     for name in args.cases:
         print(f"running {name} ...", file=sys.stderr, flush=True)
-        rows.append(run_case(name, args.seeds))
+        rows.append(run_case(name, args.seeds, args.repeat))
     against: dict[tuple[str, str], Any] = {}
     if args.against:
         prev = json.loads(Path(args.against).read_text())
@@ -193,7 +203,10 @@ def main() -> int:
         against = {(r["case"], m): r[m] for r in prev["rows"] for m in MODES}
     if args.json:
         Path(args.json).write_text(json.dumps({"seeds": args.seeds, "rows": rows}, indent=1))
-    print(f"seeds {args.seeds}; times over all decisions (sensing and physical) of all seeds")
+    print(
+        f"seeds {args.seeds}, {args.repeat} repeats; times over all decisions (sensing and "
+        "physical) of all seeds, each the least over the repeats"
+    )
     if against:
         print(f"ratios: {args.against} / this run (higher is faster now)")
     print()

@@ -1,117 +1,85 @@
-//! Sets of positions in a queried belief: one `u128` up to 128 states, boxed words past it.
+//! Sets of positions in a queried belief: two inline words up to 128 states, boxed words past
+//! it.
+//!
+//! Every operation is word-parallel over slices (so bounds checks vanish and short loops
+//! unroll); the ones a search node runs (`and_count`, `intersects`, `range`)
+//! allocate nothing, and the `_in` forms only read the words of a range that holds the node.
 
+use std::borrow::Borrow;
 use std::hash::Hash;
 
-/// A set of positions in the queried belief.
-pub(crate) trait Mask: Clone + Eq + Hash {
+/// A set of positions in the queried belief. It hashes and compares as its word slice, so a
+/// memo keyed by masks can be probed with words computed into a buffer.
+pub(crate) trait Mask: Clone + Eq + Hash + Borrow<[u64]> {
     fn empty(words: usize) -> Self;
-    fn set(&mut self, i: usize);
-    fn and(&self, o: &Self) -> Self;
-    fn andnot(&self, o: &Self) -> Self;
-    fn is_empty(&self) -> bool;
-    fn intersects(&self, o: &Self) -> bool;
-    fn is_subset(&self, o: &Self) -> bool;
-    fn contains(&self, i: usize) -> bool;
-    fn first(&self) -> usize;
-    fn count(&self) -> usize;
-    fn for_each(&self, f: impl FnMut(usize) -> bool) -> bool;
-}
+    fn from_words(words: &[u64]) -> Self;
+    fn words(&self) -> &[u64];
+    fn words_mut(&mut self) -> &mut [u64];
 
-impl Mask for u128 {
-    #[inline]
-    fn empty(_: usize) -> Self {
-        0
-    }
     #[inline]
     fn set(&mut self, i: usize) {
-        *self |= 1u128 << i;
+        self.words_mut()[i / 64] |= 1 << (i % 64);
     }
     #[inline]
     fn and(&self, o: &Self) -> Self {
-        self & o
+        let mut m = self.clone();
+        for (a, b) in m.words_mut().iter_mut().zip(o.words()) {
+            *a &= b;
+        }
+        m
     }
     #[inline]
     fn andnot(&self, o: &Self) -> Self {
-        self & !o
+        let mut m = self.clone();
+        for (a, b) in m.words_mut().iter_mut().zip(o.words()) {
+            *a &= !b;
+        }
+        m
     }
     #[inline]
     fn is_empty(&self) -> bool {
-        *self == 0
+        self.words().iter().all(|&w| w == 0)
     }
     #[inline]
     fn intersects(&self, o: &Self) -> bool {
-        self & o != 0
-    }
-    #[inline]
-    fn is_subset(&self, o: &Self) -> bool {
-        self & !o == 0
+        self.words().iter().zip(o.words()).any(|(a, b)| a & b != 0)
     }
     #[inline]
     fn contains(&self, i: usize) -> bool {
-        (self >> i) & 1 == 1
+        (self.words()[i / 64] >> (i % 64)) & 1 == 1
     }
+    /// The least position (`usize::MAX` when empty).
     #[inline]
     fn first(&self) -> usize {
-        self.trailing_zeros() as usize
+        self.words()
+            .iter()
+            .enumerate()
+            .find(|(_, &w)| w != 0)
+            .map_or(usize::MAX, |(k, w)| k * 64 + w.trailing_zeros() as usize)
     }
     #[inline]
     fn count(&self) -> usize {
-        self.count_ones() as usize
+        self.words().iter().map(|w| w.count_ones() as usize).sum()
     }
+    /// |self ∩ o|.
+    #[inline]
+    fn and_count(&self, o: &Self) -> usize {
+        and_count_in(self.words(), o.words())
+    }
+    /// The words lo..hi outside which the set is empty (an empty set has lo = hi).
+    #[inline]
+    fn range(&self) -> (usize, usize) {
+        let w = self.words();
+        match w.iter().position(|&x| x != 0) {
+            None => (0, 0),
+            Some(lo) => (lo, w.iter().rposition(|&x| x != 0).map_or(lo, |h| h + 1)),
+        }
+    }
+    /// Calls `f` on each position in increasing order while it returns true; false if it
+    /// stopped early.
     #[inline]
     fn for_each(&self, mut f: impl FnMut(usize) -> bool) -> bool {
-        let mut w = *self;
-        while w != 0 {
-            if !f(w.trailing_zeros() as usize) {
-                return false;
-            }
-            w &= w - 1;
-        }
-        true
-    }
-}
-
-#[derive(Clone, PartialEq, Eq, Hash)]
-pub(crate) struct Wide(Box<[u64]>);
-
-impl Mask for Wide {
-    fn empty(words: usize) -> Self {
-        Wide(vec![0; words].into_boxed_slice())
-    }
-    fn set(&mut self, i: usize) {
-        self.0[i / 64] |= 1 << (i % 64);
-    }
-    fn and(&self, o: &Self) -> Self {
-        Wide(self.0.iter().zip(o.0.iter()).map(|(a, b)| a & b).collect())
-    }
-    fn andnot(&self, o: &Self) -> Self {
-        Wide(self.0.iter().zip(o.0.iter()).map(|(a, b)| a & !b).collect())
-    }
-    fn is_empty(&self) -> bool {
-        self.0.iter().all(|&w| w == 0)
-    }
-    fn intersects(&self, o: &Self) -> bool {
-        self.0.iter().zip(o.0.iter()).any(|(a, b)| a & b != 0)
-    }
-    fn is_subset(&self, o: &Self) -> bool {
-        self.0.iter().zip(o.0.iter()).all(|(a, b)| a & !b == 0)
-    }
-    fn contains(&self, i: usize) -> bool {
-        (self.0[i / 64] >> (i % 64)) & 1 == 1
-    }
-    fn first(&self) -> usize {
-        for (k, &w) in self.0.iter().enumerate() {
-            if w != 0 {
-                return k * 64 + w.trailing_zeros() as usize;
-            }
-        }
-        usize::MAX
-    }
-    fn count(&self) -> usize {
-        self.0.iter().map(|w| w.count_ones() as usize).sum()
-    }
-    fn for_each(&self, mut f: impl FnMut(usize) -> bool) -> bool {
-        for (k, &w) in self.0.iter().enumerate() {
+        for (k, &w) in self.words().iter().enumerate() {
             let mut w = w;
             while w != 0 {
                 if !f(k * 64 + w.trailing_zeros() as usize) {
@@ -121,5 +89,72 @@ impl Mask for Wide {
             }
         }
         true
+    }
+}
+
+/// Σ popcount(a[k] & b[k]).
+#[inline]
+pub(crate) fn and_count_in(a: &[u64], b: &[u64]) -> usize {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x & y).count_ones() as usize)
+        .sum()
+}
+
+/// Up to 128 positions.
+#[derive(Clone, PartialEq, Eq, Hash)]
+pub(crate) struct Small([u64; 2]);
+
+impl Mask for Small {
+    #[inline]
+    fn empty(_: usize) -> Self {
+        Small([0; 2])
+    }
+    #[inline]
+    fn from_words(words: &[u64]) -> Self {
+        Small([words[0], words[1]])
+    }
+    #[inline]
+    fn words(&self) -> &[u64] {
+        &self.0
+    }
+    #[inline]
+    fn words_mut(&mut self) -> &mut [u64] {
+        &mut self.0
+    }
+}
+
+impl Borrow<[u64]> for Small {
+    #[inline]
+    fn borrow(&self) -> &[u64] {
+        &self.0
+    }
+}
+
+/// Any number of positions.
+#[derive(Clone, PartialEq, Eq, Hash)]
+pub(crate) struct Wide(Box<[u64]>);
+
+impl Mask for Wide {
+    fn empty(words: usize) -> Self {
+        Wide(vec![0; words].into_boxed_slice())
+    }
+    fn from_words(words: &[u64]) -> Self {
+        Wide(words.into())
+    }
+    #[inline]
+    fn words(&self) -> &[u64] {
+        &self.0
+    }
+    #[inline]
+    fn words_mut(&mut self) -> &mut [u64] {
+        &mut self.0
+    }
+}
+
+impl Borrow<[u64]> for Wide {
+    #[inline]
+    fn borrow(&self) -> &[u64] {
+        &self.0
     }
 }

@@ -28,14 +28,17 @@
 //! so Reach is tested with a precomputed pairwise conflict mask per state.
 
 mod cache;
+mod index;
 mod mask;
 mod search;
 
 use crate::game::Game;
 use crate::progress::{ProgressMode, ProgressTables};
-use mask::Wide;
+use index::SensorIndex;
+use mask::{Small, Wide};
 use rustc_hash::FxHashMap;
 use search::Search;
+use std::sync::Arc;
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 /// A cached or memoised node of the revision DAG.
@@ -74,6 +77,8 @@ pub enum SensingAnswer {
 pub struct SensingStrategy {
     mode: ProgressMode,
     pub(crate) cache: FxHashMap<Box<[u32]>, Entry>,
+    /// The game's sensors transposed, built at the first search (see [`index`]).
+    index: IndexState,
     /// Node budget of one query.
     pub node_budget: u64,
     /// Nodes visited over all queries.
@@ -86,6 +91,7 @@ impl SensingStrategy {
         SensingStrategy {
             mode,
             cache: FxHashMap::default(),
+            index: IndexState::NotBuilt,
             node_budget,
             total_visited: 0,
         }
@@ -124,14 +130,44 @@ impl SensingStrategy {
         if tables.is_defined(belief, self.mode) {
             return SensingAnswer::Reach;
         }
+        let index = self.index(game);
+        let index = index.as_deref();
+        let (mode, budget) = (self.mode, self.node_budget);
         let (ans, visited) = if belief.len() <= 128 {
-            Search::<u128>::new(game, tables, self.mode, belief, self.node_budget)
-                .run(&mut self.cache)
+            Search::<Small>::new(game, tables, index, mode, belief, budget).run(&mut self.cache)
         } else {
-            Search::<Wide>::new(game, tables, self.mode, belief, self.node_budget)
-                .run(&mut self.cache)
+            Search::<Wide>::new(game, tables, index, mode, belief, budget).run(&mut self.cache)
         };
         self.total_visited += visited;
         ans
     }
+
+    /// The sensor index of `game`, built on first use (`None`: too large, see [`index`]).
+    fn index(&mut self, game: &Game) -> Option<Arc<SensorIndex>> {
+        let s = &game.sensors;
+        let fresh = match &self.index {
+            IndexState::Built(ix) => !ix.is_for(s),
+            IndexState::TooLarge(origin) => *origin != index::origin(s),
+            IndexState::NotBuilt => true,
+        };
+        if fresh {
+            self.index = match SensorIndex::build(s) {
+                Some(ix) => IndexState::Built(Arc::new(ix)),
+                None => IndexState::TooLarge(index::origin(s)),
+            };
+        }
+        match &self.index {
+            IndexState::Built(ix) => Some(ix.clone()),
+            _ => None,
+        }
+    }
+}
+
+/// The sensor index of a strategy, shared by its clones.
+#[derive(Clone, Debug)]
+enum IndexState {
+    NotBuilt,
+    Built(Arc<SensorIndex>),
+    /// Too large for the game with this origin: queries test every sensor.
+    TooLarge((usize, usize, usize)),
 }

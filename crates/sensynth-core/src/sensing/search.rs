@@ -1,26 +1,103 @@
 //! One f_S query: iterative deepening over the revision DAG of the queried belief, on masks
 //! (see the module docs of [`crate::sensing`]).
+//!
+//! Everything a node needs is precomputed over the positions of the queried belief, as masks,
+//! so that a node costs word-parallel operations on a handful of masks, never a pass over its
+//! states:
+//!
+//! - per system action a (those allowed somewhere on the belief): ALLOW_a, the positions whose
+//!   allow(q) holds a, WS_a (WS(q) = a) and LOWER_a (a ∈ lower(q)). allow(B) is then the set
+//!   of actions a of allow(q₁) (q₁ the first state of B) with B ⊆ ALLOW_a, and Reach is
+//!   B ⊆ ∪_{a∈allow(B)} WS_a in the paper's mode (every WS(q) is allowed on B),
+//!   B ⊆ ∪_{a∈allow(B)} LOWER_a in the rank mode (every q has an allowed lowering action),
+//!   ∃a ∈ allow(B): B ⊆ LOWER_a in the greedy mode, allow(B) ≠ ∅ in the fixed mode;
+//!   O(deg(q₁) · words) instead of O(|B| · |Σ₁| / 64);
+//! - in the paper's mode, the conflict relation (q and q' conflict iff WS(q) ∉ allow(q') or
+//!   WS(q') ∉ allow(q)) by *types*: states with the same WS action and the same allow(q) are
+//!   interchangeable, so the split score (conflicting pairs separated) is
+//!   Σ_{t,u conflicting} |B₁ ∩ T_t| · |B₂ ∩ T_u| and the greedy clique of the lower bound runs
+//!   over the types in the order of their first state in B. With many types (more than
+//!   √(|B| · words)) the pairwise rows per state are used instead, as before;
+//! - the sensors' truth and enabled masks, found through the transposed sensor index
+//!   ([`super::index`]) when the game has one.
+//!
+//! The results (depths, sensors, the nodes visited, hence the budget's verdicts) are those of
+//! the direct definitions: the same nodes are visited in the same order.
 
-use super::mask::Mask;
+use super::index::{enable_key, truth_key, SensorIndex};
+use super::mask::{and_count_in, Mask};
 use super::{Entry, SensingAnswer};
 use crate::game::Game;
 use crate::progress::{ProgressMode, ProgressTables};
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::rc::Rc;
+
+/// Per action, masks over the positions of the queried belief.
+struct Actions<M> {
+    allow: Vec<M>,
+    ws: Vec<M>,
+    lower: Vec<M>,
+    /// The allowed actions (compact ids) of position k: `list[off[k]..off[k+1]]`.
+    off: Vec<u32>,
+    list: Vec<u32>,
+}
+
+impl<M> Actions<M> {
+    #[inline]
+    fn of(&self, k: usize) -> &[u32] {
+        &self.list[self.off[k] as usize..self.off[k + 1] as usize]
+    }
+}
+
+/// The paper's conflict relation over the positions (see the module docs).
+enum Conflicts<M> {
+    /// Not the paper's mode.
+    Unused,
+    /// Positions grouped by (WS(q), allow(q)): per type its nonzero words (word index,
+    /// word), and `conflict[t * types + u]`.
+    Types {
+        words: Vec<Vec<(u32, u64)>>,
+        conflict: Vec<bool>,
+    },
+    /// Per position, the positions it conflicts with.
+    Rows(Vec<M>),
+}
+
+/// How a node branches, kept while its depth is not known (iterative deepening visits it
+/// again with a larger limit).
+struct Plan {
+    /// Its distinct splits, most promising first, as positions in `Search::sensors`.
+    splits: Box<[u32]>,
+    /// The sensors (positions in `Search::sensors`) whose truth cuts the node: no other
+    /// sensor cuts a sub-belief of it.
+    cands: Rc<[u32]>,
+}
+
+/// A memoised node: its entry and, while it is a lower bound, its plan.
+type Node = (Entry, Option<Rc<Plan>>);
 
 /// One query's search state over masks of the queried belief.
 pub(crate) struct Search<'a, M: Mask> {
     mode: ProgressMode,
-    tables: &'a ProgressTables,
     states: &'a [u32],
-    /// Usable sensors: (index, truth mask, enabled mask), distinct cuts of the root.
+    /// Usable sensors: (index, truth mask, enabled mask), distinct cuts of the root, in
+    /// index order.
     sensors: Vec<(u32, M, M)>,
-    /// Paper mode: positions conflicting with each position. `bad` (every mode) holds the
-    /// positions outside Win₁ or without a WS action.
-    conflict: Vec<M>,
+    /// Per usable sensor: is it enabled on the whole queried belief?
+    enabled_everywhere: Vec<bool>,
+    acts: Actions<M>,
+    conflicts: Conflicts<M>,
+    /// Positions that keep f_P undefined on every belief holding them: outside Win₁, and in
+    /// the paper's mode also without a WS action.
+    unreach: M,
+    /// Positions outside Win₁ or without a WS action (every mode): beliefs holding one are
+    /// unsolvable.
     bad: M,
-    memo: FxHashMap<M, Entry>,
+    memo: FxHashMap<M, Node>,
     visited: u64,
     budget: u64,
+    /// allow(B) of the node being tested (compact action ids).
+    scratch: Vec<u32>,
 }
 
 enum Found {
@@ -33,222 +110,353 @@ struct OverBudget;
 impl<'a, M: Mask> Search<'a, M> {
     pub(crate) fn new(
         game: &Game,
-        tables: &'a ProgressTables,
+        tables: &ProgressTables,
+        index: Option<&SensorIndex>,
         mode: ProgressMode,
         states: &'a [u32],
         budget: u64,
     ) -> Self {
         let n = states.len();
         let words = n.div_ceil(64);
-        let s = &game.sensors;
-        let mut sensors: Vec<(u32, M, M)> = Vec::new();
-        for i in 0..s.len() {
-            let mut t = M::empty(words);
-            let mut en = M::empty(words);
-            for (k, &q) in states.iter().enumerate() {
-                if s.is_true(i, q) {
-                    t.set(k);
-                }
-                if s.is_enabled(i, q) {
-                    en.set(k);
-                }
-            }
-            let tt = t.and(&en);
-            if tt.is_empty() || tt == en {
-                continue; // cuts no sub-belief it is enabled on
-            }
-            let dup = sensors
-                .iter()
-                .any(|(_, t2, e2)| *e2 == en && (t2.and(&en) == tt || en.andnot(t2) == tt));
-            if !dup {
-                sensors.push((i as u32, t, en));
-            }
-        }
-        let mut conflict = Vec::new();
         let mut bad = M::empty(words);
+        let mut notwin = M::empty(words);
         // A state outside Win₁ stays in some part of any split, and no part holding it is in
         // Reach (in every mode): such beliefs are unsolvable at once.
         for (i, &q) in states.iter().enumerate() {
+            if !tables.is_winning(q) {
+                notwin.set(i);
+            }
             if !tables.is_winning(q) || tables.ws(q).is_none() {
                 bad.set(i);
             }
         }
-        if mode == ProgressMode::Paper {
-            conflict = vec![M::empty(words); n];
-            for (i, &q) in states.iter().enumerate() {
-                let Some(a) = tables.ws(q) else {
-                    continue;
-                };
-                for (j, &q2) in states.iter().enumerate() {
-                    let row = tables.allow_row(q2);
-                    if (row[a as usize / 64] >> (a % 64)) & 1 == 0 {
-                        conflict[i].set(j);
-                        conflict[j].set(i);
-                    }
-                }
-            }
-        }
+        let acts = actions(tables, states, words);
+        let conflicts = if mode == ProgressMode::Paper {
+            conflicts(tables, states, &bad, words)
+        } else {
+            Conflicts::Unused
+        };
+        let sensors = sensors(game, index, states, words);
+        let root = full::<M>(n);
+        let enabled_everywhere = sensors.iter().map(|(_, _, en)| *en == root).collect();
         Search {
             mode,
-            tables,
             states,
             sensors,
-            conflict,
+            enabled_everywhere,
+            acts,
+            conflicts,
+            unreach: if mode == ProgressMode::Paper {
+                bad.clone()
+            } else {
+                notwin
+            },
             bad,
             memo: FxHashMap::default(),
             visited: 0,
             budget,
+            scratch: Vec::new(),
         }
     }
 
-    fn is_reach(&self, b: &M) -> bool {
-        if self.mode == ProgressMode::Paper {
-            if b.intersects(&self.bad) {
-                return false;
-            }
-            let conflict = &self.conflict;
-            return b.for_each(|i| !conflict[i].intersects(b));
+    /// Is f_P defined on `b`? (See the module docs for the tests per mode.)
+    fn is_reach(&mut self, b: &M) -> bool {
+        let (lo, hi) = b.range();
+        let bw = &b.words()[lo..hi];
+        if bw.is_empty() || intersects_in(bw, &self.unreach.words()[lo..hi]) {
+            return false;
         }
-        // Rank and greedy modes: rebuild the belief's state list.
-        let mut ids = Vec::new();
-        b.for_each(|i| {
-            ids.push(self.states[i]);
-            true
-        });
-        self.tables.is_defined(&ids, self.mode)
+        let acts = &self.acts;
+        let allowed = &mut self.scratch;
+        allowed.clear();
+        allowed.extend(
+            acts.of(b.first())
+                .iter()
+                .copied()
+                .filter(|&a| subset_in(bw, &acts.allow[a as usize].words()[lo..hi])),
+        );
+        match self.mode {
+            ProgressMode::Paper => is_covered(bw, lo, &acts.ws, allowed),
+            ProgressMode::Rank => is_covered(bw, lo, &acts.lower, allowed),
+            ProgressMode::Greedy => allowed
+                .iter()
+                .any(|&a| subset_in(bw, &acts.lower[a as usize].words()[lo..hi])),
+            ProgressMode::Fixed => !allowed.is_empty(),
+        }
     }
 
-    /// Distinct splits of `b`, most promising first: in the paper's mode by the number of
-    /// conflicting pairs they separate, otherwise by balance; then by sensor index.
-    fn splits(&self, b: &M) -> Vec<(u32, M, M)> {
-        let mut out: Vec<(u64, u32, M, M)> = Vec::new();
+    /// The distinct splits of `b`, most promising first: in the paper's mode by the number of
+    /// conflicting pairs they separate, otherwise by balance; then by sensor index. Only the
+    /// sensors of `cands` (a superset of those whose truth cuts `b`) are looked at, and no
+    /// split is built: a node builds the parts of a split when its search reaches it.
+    fn plan(&self, b: &M, cands: &Rc<[u32]>) -> Plan {
+        let (lo, hi) = b.range();
+        let bw = &b.words()[lo..hi];
+        let nb = b.count();
         let first = b.first();
-        for (i, t, en) in &self.sensors {
-            if !b.is_subset(en) {
+        let mut narrowed: Vec<u32> = Vec::with_capacity(cands.len());
+        // (score, position in self.sensors)
+        let mut found: Vec<(u64, u32)> = Vec::new();
+        let b_counts: Vec<u64> = match &self.conflicts {
+            Conflicts::Types { words, .. } => words
+                .iter()
+                .map(|ws| count_in(ws, lo, hi, |k| bw[k]))
+                .collect(),
+            _ => Vec::new(),
+        };
+        let mut t_counts = vec![0u64; b_counts.len()];
+        for &s in cands.iter() {
+            let (_, t, en) = &self.sensors[s as usize];
+            let tw = &t.words()[lo..hi];
+            let c = and_count_in(bw, tw);
+            if c == 0 || c == nb {
+                continue; // its truth cuts no sub-belief of b
+            }
+            narrowed.push(s);
+            if !self.enabled_everywhere[s as usize] && !subset_in(bw, &en.words()[lo..hi]) {
                 continue;
             }
-            let tt = b.and(t);
-            if tt.is_empty() || tt == *b {
-                continue;
-            }
-            let ff = b.andnot(t);
-            let key = if tt.contains(first) { &tt } else { &ff };
-            if out.iter().any(|(_, _, a, c)| a == key || c == key) {
-                continue;
-            }
-            let score = if self.mode == ProgressMode::Paper {
-                let mut sep = 0u64;
-                tt.for_each(|k| {
-                    sep += self.conflict[k].and(&ff).count() as u64;
-                    true
-                });
-                sep
-            } else {
-                tt.count().min(ff.count()) as u64
+            let score = match &self.conflicts {
+                Conflicts::Unused => c.min(nb - c) as u64,
+                Conflicts::Types { words, conflict } => {
+                    for (tc, ws) in t_counts.iter_mut().zip(words) {
+                        *tc = count_in(ws, lo, hi, |k| bw[k] & tw[k]);
+                    }
+                    separated_by_types(conflict, &t_counts, &b_counts)
+                }
+                Conflicts::Rows(rows) => {
+                    let (tt, ff) = (b.and(t), b.andnot(t));
+                    let mut sep = 0u64;
+                    tt.for_each(|k| {
+                        sep += rows[k].and_count(&ff) as u64;
+                        true
+                    });
+                    sep
+                }
             };
-            out.push((score, *i, tt, ff));
+            found.push((score, s));
         }
-        out.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-        out.into_iter().map(|(_, i, t, f)| (i, t, f)).collect()
+        // Positions in self.sensors follow the sensor index. Packed into one word (score
+        // descending, then position) when the scores fit, which sorts faster.
+        if found.iter().all(|&(score, _)| score <= u32::MAX as u64) {
+            let mut packed: Vec<u64> = found
+                .iter()
+                .map(|&(score, s)| ((u32::MAX as u64 - score) << 32) | s as u64)
+                .collect();
+            packed.sort_unstable();
+            for (f, p) in found.iter_mut().zip(packed) {
+                *f = (u32::MAX as u64 - (p >> 32), p as u32);
+            }
+        } else {
+            found.sort_unstable_by(|x, y| y.0.cmp(&x.0).then(x.1.cmp(&y.1)));
+        }
+        // Splits that cut b alike are one branch (the first in sensor order is kept); they
+        // have the same score, so only splits of equal score are compared. The part holding
+        // b's first position names a split.
+        let key = |s: u32| {
+            let t = &self.sensors[s as usize].1;
+            (&t.words()[lo..hi], t.contains(first))
+        };
+        let mut splits: Vec<u32> = Vec::with_capacity(found.len());
+        let mut hashes: Vec<u64> = Vec::new();
+        for group in found.chunk_by(|x, y| x.0 == y.0) {
+            let start = splits.len();
+            // Long groups compare hashes first.
+            let hashed = group.len() > 8;
+            hashes.clear();
+            for &(_, s) in group {
+                let (t, kt) = key(s);
+                let h = if hashed { key_hash(bw, t, kt) } else { 0 };
+                let dup = splits[start..].iter().enumerate().any(|(x, &s2)| {
+                    let (t2, kt2) = key(s2);
+                    (!hashed || hashes[x] == h) && same_key(bw, t, kt, t2, kt2)
+                });
+                if !dup {
+                    splits.push(s);
+                    if hashed {
+                        hashes.push(h);
+                    }
+                }
+            }
+        }
+        let cands = if narrowed.len() == cands.len() {
+            cands.clone()
+        } else {
+            Rc::from(narrowed)
+        };
+        Plan {
+            splits: splits.into_boxed_slice(),
+            cands,
+        }
     }
 
     /// A lower bound on depth(b) for a belief outside Reach: in the paper's mode, d sensing
     /// actions leave at most 2^d parts, each free of conflicts, so a clique of c pairwise
-    /// conflicting states needs d ≥ ⌈log₂ c⌉ (the clique is found greedily).
+    /// conflicting states needs d ≥ ⌈log₂ c⌉ (the clique is found greedily, in position
+    /// order).
     fn lower_bound(&self, b: &M) -> u32 {
-        if self.mode != ProgressMode::Paper {
-            return 1;
-        }
-        let mut clique: Vec<usize> = Vec::new();
-        b.for_each(|i| {
-            if clique.iter().all(|&j| self.conflict[i].contains(j)) {
-                clique.push(i);
+        let c = match &self.conflicts {
+            Conflicts::Unused => return 1,
+            Conflicts::Types { words, conflict } => {
+                // States of one type do not conflict (no type conflicts with itself here), so
+                // the greedy clique over positions takes at most the first state of each type,
+                // and it takes it iff its type conflicts with the types taken before.
+                let ty = words.len();
+                let mut firsts: Vec<(usize, usize)> = words
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(t, ws)| {
+                        ws.iter()
+                            .find(|&&(k, w)| b.words()[k as usize] & w != 0)
+                            .map(|&(k, w)| {
+                                let x = b.words()[k as usize] & w;
+                                (k as usize * 64 + x.trailing_zeros() as usize, t)
+                            })
+                    })
+                    .collect();
+                firsts.sort_unstable();
+                let mut clique: Vec<usize> = Vec::new();
+                for (_, t) in firsts {
+                    if clique.iter().all(|&u| conflict[t * ty + u]) {
+                        clique.push(t);
+                    }
+                }
+                clique.len()
             }
-            true
-        });
-        let c = clique.len().max(2) as u32;
+            Conflicts::Rows(rows) => {
+                let mut clique: Vec<usize> = Vec::new();
+                b.for_each(|i| {
+                    if clique.iter().all(|&j| rows[i].contains(j)) {
+                        clique.push(i);
+                    }
+                    true
+                });
+                clique.len()
+            }
+        };
+        let c = c.max(2) as u32;
         32 - (c - 1).leading_zeros()
     }
 
-    fn solve(&mut self, b: &M, limit: u32) -> std::result::Result<Found, OverBudget> {
-        let lb = match self.memo.get(b) {
-            Some(&Entry::Solved { depth, .. }) => {
-                return Ok(if depth <= limit {
-                    Found::Solved(depth)
-                } else {
-                    Found::Fail { cutoff: true }
-                });
+    /// What the memo says about the node with these words at `limit`, when that settles it
+    /// without expanding the node.
+    fn probe(&self, words: &[u64], limit: u32) -> Option<Found> {
+        match self.memo.get(words) {
+            Some(&(Entry::Solved { depth, .. }, _)) => Some(if depth <= limit {
+                Found::Solved(depth)
+            } else {
+                Found::Fail { cutoff: true }
+            }),
+            Some((Entry::Unsolvable, _)) => Some(Found::Fail { cutoff: false }),
+            Some(&(Entry::AtLeast(k), _)) if limit < k => Some(Found::Fail { cutoff: true }),
+            _ => None,
+        }
+    }
+
+    /// Solve the part of `b` that sensor position `s` answers `value` on, within `limit`; the
+    /// part's words are computed into `buf` and allocated as a mask only if the memo does not
+    /// settle it.
+    fn solve_part(
+        &mut self,
+        b: &M,
+        s: u32,
+        value: bool,
+        limit: u32,
+        cands: &Rc<[u32]>,
+        buf: &mut Vec<u64>,
+    ) -> std::result::Result<Found, OverBudget> {
+        buf.clear();
+        let t = self.sensors[s as usize].1.words();
+        if value {
+            buf.extend(b.words().iter().zip(t).map(|(x, y)| x & y));
+        } else {
+            buf.extend(b.words().iter().zip(t).map(|(x, y)| x & !y));
+        }
+        if let Some(found) = self.probe(buf, limit) {
+            return Ok(found);
+        }
+        self.solve(&M::from_words(buf), limit, cands)
+    }
+
+    fn solve(
+        &mut self,
+        b: &M,
+        limit: u32,
+        cands: &Rc<[u32]>,
+    ) -> std::result::Result<Found, OverBudget> {
+        if let Some(found) = self.probe(b.words(), limit) {
+            return Ok(found);
+        }
+        let (lb, plan) = match self.memo.get(b.words()) {
+            Some((Entry::AtLeast(k), plan)) => {
+                let plan = match plan {
+                    Some(p) => p.clone(),
+                    None => Rc::new(self.plan(b, cands)),
+                };
+                (*k, plan)
             }
-            Some(Entry::Unsolvable) => return Ok(Found::Fail { cutoff: false }),
-            Some(&Entry::AtLeast(k)) => {
-                if limit < k {
-                    return Ok(Found::Fail { cutoff: true });
-                }
-                k
-            }
+            Some(_) => unreachable!("probe() settles solved and unsolvable nodes"),
             None => {
                 self.visited += 1;
                 if self.visited > self.budget {
                     return Err(OverBudget);
                 }
                 if self.is_reach(b) {
-                    self.memo.insert(
-                        b.clone(),
-                        Entry::Solved {
-                            depth: 0,
-                            sensor: None,
-                        },
-                    );
+                    let solved = Entry::Solved {
+                        depth: 0,
+                        sensor: None,
+                    };
+                    self.memo.insert(b.clone(), (solved, None));
                     return Ok(Found::Solved(0));
                 }
                 if b.intersects(&self.bad) {
-                    self.memo.insert(b.clone(), Entry::Unsolvable);
+                    self.memo.insert(b.clone(), (Entry::Unsolvable, None));
                     return Ok(Found::Fail { cutoff: false });
                 }
-                self.lower_bound(b)
+                (self.lower_bound(b), Rc::new(self.plan(b, cands)))
             }
         };
-        let splits = self.splits(b);
-        if splits.is_empty() {
-            self.memo.insert(b.clone(), Entry::Unsolvable);
+        if plan.splits.is_empty() {
+            self.memo.insert(b.clone(), (Entry::Unsolvable, None));
             return Ok(Found::Fail { cutoff: false });
         }
         if limit < lb {
-            self.memo.insert(b.clone(), Entry::AtLeast(lb));
+            self.memo
+                .insert(b.clone(), (Entry::AtLeast(lb), Some(plan)));
             return Ok(Found::Fail { cutoff: true });
         }
+        let mut buf = Vec::with_capacity(b.words().len());
         let mut d = lb;
         while d <= limit {
             let mut any_cutoff = false;
-            for (sensor, t, f) in &splits {
-                let k1 = match self.solve(t, d - 1)? {
+            for &s in plan.splits.iter() {
+                let k1 = match self.solve_part(b, s, true, d - 1, &plan.cands, &mut buf)? {
                     Found::Solved(k) => k,
                     Found::Fail { cutoff } => {
                         any_cutoff |= cutoff;
                         continue;
                     }
                 };
-                match self.solve(f, d - 1)? {
+                match self.solve_part(b, s, false, d - 1, &plan.cands, &mut buf)? {
                     Found::Solved(k2) => {
                         let depth = 1 + k1.max(k2);
-                        self.memo.insert(
-                            b.clone(),
-                            Entry::Solved {
-                                depth,
-                                sensor: Some(*sensor),
-                            },
-                        );
+                        let solved = Entry::Solved {
+                            depth,
+                            sensor: Some(self.sensors[s as usize].0),
+                        };
+                        self.memo.insert(b.clone(), (solved, None));
                         return Ok(Found::Solved(depth));
                     }
                     Found::Fail { cutoff } => any_cutoff |= cutoff,
                 }
             }
             if !any_cutoff {
-                self.memo.insert(b.clone(), Entry::Unsolvable);
+                self.memo.insert(b.clone(), (Entry::Unsolvable, None));
                 return Ok(Found::Fail { cutoff: false });
             }
             d += 1;
-            self.memo.insert(b.clone(), Entry::AtLeast(d));
+            self.memo
+                .insert(b.clone(), (Entry::AtLeast(d), Some(plan.clone())));
         }
         Ok(Found::Fail { cutoff: true })
     }
@@ -256,24 +464,25 @@ impl<'a, M: Mask> Search<'a, M> {
     /// Run the root query, then copy the optimal strategy tree into `out` (global ids).
     pub(crate) fn run(&mut self, out: &mut FxHashMap<Box<[u32]>, Entry>) -> (SensingAnswer, u64) {
         let n = self.states.len();
-        let mut root = M::empty(n.div_ceil(64));
-        for i in 0..n {
-            root.set(i);
-        }
+        let root = full::<M>(n);
+        let all: Rc<[u32]> = (0..self.sensors.len() as u32).collect();
         let mut limit = 1u32;
         let ans = loop {
-            match self.solve(&root, limit) {
+            match self.solve(&root, limit, &all) {
                 Err(OverBudget) => {
                     break SensingAnswer::OverBudget {
                         nodes: self.visited,
                     }
                 }
                 Ok(Found::Solved(0)) => break SensingAnswer::Reach,
-                Ok(Found::Solved(d)) => match self.memo.get(&root) {
-                    Some(&Entry::Solved {
-                        sensor: Some(sensor),
-                        ..
-                    }) => break SensingAnswer::Sense { sensor, depth: d },
+                Ok(Found::Solved(d)) => match self.memo.get(root.words()) {
+                    Some(&(
+                        Entry::Solved {
+                            sensor: Some(sensor),
+                            ..
+                        },
+                        _,
+                    )) => break SensingAnswer::Sense { sensor, depth: d },
                     _ => unreachable!("a solved belief is in the memo"),
                 },
                 Ok(Found::Fail { cutoff: false }) => break SensingAnswer::Unsolvable,
@@ -291,10 +500,10 @@ impl<'a, M: Mask> Search<'a, M> {
     }
 
     fn export(&self, b: &M, out: &mut FxHashMap<Box<[u32]>, Entry>) {
-        let Some(&Entry::Solved { depth, sensor }) = self.memo.get(b) else {
+        let Some(&(Entry::Solved { depth, sensor }, _)) = self.memo.get(b.words()) else {
             return;
         };
-        let mut ids = Vec::new();
+        let mut ids = Vec::with_capacity(b.count());
         b.for_each(|i| {
             ids.push(self.states[i]);
             true
@@ -308,4 +517,289 @@ impl<'a, M: Mask> Search<'a, M> {
             }
         }
     }
+}
+
+/// Σ over a type's nonzero words in lo..hi of popcount(word & f(word index - lo)).
+#[inline]
+fn count_in(words: &[(u32, u64)], lo: usize, hi: usize, f: impl Fn(usize) -> u64) -> u64 {
+    words
+        .iter()
+        .filter(|&&(k, _)| (lo..hi).contains(&(k as usize)))
+        .map(|&(k, w)| (w & f(k as usize - lo)).count_ones() as u64)
+        .sum()
+}
+
+/// Conflicting pairs between the true part (`t_counts` states per type) and the false part
+/// (`b_counts - t_counts`).
+fn separated_by_types(conflict: &[bool], t_counts: &[u64], b_counts: &[u64]) -> u64 {
+    let ty = t_counts.len();
+    let mut sep = 0u64;
+    for (i, &ct) in t_counts.iter().enumerate() {
+        if ct == 0 {
+            continue;
+        }
+        let across: u64 = conflict[i * ty..(i + 1) * ty]
+            .iter()
+            .zip(b_counts.iter().zip(t_counts))
+            .filter(|(&c, _)| c)
+            .map(|(_, (&bc, &tc))| bc - tc)
+            .sum();
+        sep += ct * across;
+    }
+    sep
+}
+
+/// A hash of b ∩ t (`with_t`) or b \ t, word by word.
+#[inline]
+fn key_hash(b: &[u64], t: &[u64], with_t: bool) -> u64 {
+    let mut h = 0u64;
+    for (&x, &y) in b.iter().zip(t) {
+        let w = if with_t { x & y } else { x & !y };
+        h = (h.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+    h
+}
+
+/// Is (b ∩ t1 or b \ t1) equal to (b ∩ t2 or b \ t2)?
+#[inline]
+fn same_key(b: &[u64], t1: &[u64], with_t1: bool, t2: &[u64], with_t2: bool) -> bool {
+    b.iter().zip(t1.iter().zip(t2)).all(|(&w, (&x, &y))| {
+        let x = if with_t1 { x } else { !x };
+        let y = if with_t2 { y } else { !y };
+        w & x == w & y
+    })
+}
+
+/// a ∩ b ≠ ∅, over equal word slices.
+#[inline]
+fn intersects_in(a: &[u64], b: &[u64]) -> bool {
+    a.iter().zip(b).any(|(x, y)| x & y != 0)
+}
+
+/// a ⊆ b, over equal word slices.
+#[inline]
+fn subset_in(a: &[u64], b: &[u64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x & !y == 0)
+}
+
+/// b ⊆ ∪_{a ∈ which} parts[a], word by word (`b` holds the words from `lo` on).
+#[inline]
+fn is_covered<M: Mask>(b: &[u64], lo: usize, parts: &[M], which: &[u32]) -> bool {
+    b.iter().enumerate().all(|(k, &w)| {
+        w == 0 || {
+            let mut union = 0u64;
+            for &a in which {
+                union |= parts[a as usize].words()[lo + k];
+            }
+            w & !union == 0
+        }
+    })
+}
+
+/// The per-action masks over the positions of `states` (actions compacted to those allowed
+/// at some position).
+fn actions<M: Mask>(tables: &ProgressTables, states: &[u32], words: usize) -> Actions<M> {
+    // Compact id of each action, u32::MAX while not met.
+    let mut compact = vec![u32::MAX; tables.words() * 64];
+    let mut acts = Actions {
+        allow: Vec::new(),
+        ws: Vec::new(),
+        lower: Vec::new(),
+        off: Vec::with_capacity(states.len() + 1),
+        list: Vec::new(),
+    };
+    acts.off.push(0);
+    for (k, &q) in states.iter().enumerate() {
+        let lower = tables.lower_row(q);
+        for (w, &row) in tables.allow_row(q).iter().enumerate() {
+            let mut bits = row;
+            while bits != 0 {
+                let bit = bits.trailing_zeros();
+                bits &= bits - 1;
+                let a = w as u32 * 64 + bit;
+                let c = &mut compact[a as usize];
+                if *c == u32::MAX {
+                    *c = acts.allow.len() as u32;
+                    acts.allow.push(M::empty(words));
+                    acts.ws.push(M::empty(words));
+                    acts.lower.push(M::empty(words));
+                }
+                let c = *c;
+                acts.allow[c as usize].set(k);
+                if (lower[w] >> bit) & 1 == 1 {
+                    acts.lower[c as usize].set(k);
+                }
+                acts.list.push(c);
+            }
+        }
+        acts.off.push(acts.list.len() as u32);
+    }
+    // A WS action allowed at no position is allowed on no belief: it needs no mask, and a
+    // position without one is covered by no union of WS masks.
+    for (k, &q) in states.iter().enumerate() {
+        let c = tables.ws(q).map_or(u32::MAX, |a| compact[a as usize]);
+        if c != u32::MAX {
+            acts.ws[c as usize].set(k);
+        }
+    }
+    acts
+}
+
+/// The paper's conflict relation over the positions outside `bad` (see the module docs).
+fn conflicts<M: Mask>(
+    tables: &ProgressTables,
+    states: &[u32],
+    bad: &M,
+    words: usize,
+) -> Conflicts<M> {
+    let n = states.len();
+    let allows = |q: u32, a: u32| (tables.allow_row(q)[a as usize / 64] >> (a % 64)) & 1 == 1;
+    let mut types: FxHashMap<(u32, &[u64]), usize> = FxHashMap::default();
+    let mut reps: Vec<u32> = Vec::new();
+    let mut masks: Vec<M> = Vec::new();
+    let max_types = ((n * words) as f64).sqrt() as usize + 1;
+    let mut too_many = false;
+    for (k, &q) in states.iter().enumerate() {
+        let Some(a) = tables.ws(q).filter(|_| !bad.contains(k)) else {
+            continue;
+        };
+        let t = *types.entry((a, tables.allow_row(q))).or_insert_with(|| {
+            reps.push(q);
+            masks.push(M::empty(words));
+            masks.len() - 1
+        });
+        masks[t].set(k);
+        if masks.len() > max_types {
+            too_many = true;
+            break;
+        }
+    }
+    if !too_many {
+        let ty = reps.len();
+        let ws = |q: u32| tables.ws(q).unwrap_or(0);
+        let mut conflict = vec![false; ty * ty];
+        for (t, &p) in reps.iter().enumerate() {
+            for (u, &r) in reps.iter().enumerate() {
+                conflict[t * ty + u] = !allows(r, ws(p)) || !allows(p, ws(r));
+            }
+        }
+        // The clique bound by types assumes that no type conflicts with itself (WS(q) is
+        // allowed at q, as in every solution the solver returns); otherwise use the rows.
+        if (0..ty).all(|t| !conflict[t * ty + t]) {
+            let words = masks
+                .iter()
+                .map(|m| {
+                    m.words()
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, &w)| w != 0)
+                        .map(|(k, &w)| (k as u32, w))
+                        .collect()
+                })
+                .collect();
+            return Conflicts::Types { words, conflict };
+        }
+    }
+    let mut rows = vec![M::empty(words); n];
+    for (i, &q) in states.iter().enumerate() {
+        let Some(a) = tables.ws(q) else {
+            continue;
+        };
+        for (j, &q2) in states.iter().enumerate() {
+            if !allows(q2, a) {
+                rows[i].set(j);
+                rows[j].set(i);
+            }
+        }
+    }
+    Conflicts::Rows(rows)
+}
+
+/// The usable sensors of the query: (index, truth mask, enabled mask) of each sensor that
+/// cuts some sub-belief it is enabled on, the first (by index) of those that cut the root
+/// alike.
+fn sensors<M: Mask>(
+    game: &Game,
+    index: Option<&SensorIndex>,
+    states: &[u32],
+    words: usize,
+) -> Vec<(u32, M, M)> {
+    let s = &game.sensors;
+    let n = states.len();
+    let root = full::<M>(n);
+    // The truth masks of the sensors holding somewhere on the belief, in index order; the
+    // others cut nothing.
+    let truth: Vec<(u32, M)> = match index.filter(|ix| ix.is_for(s)) {
+        Some(ix) => {
+            let mut slot = vec![u32::MAX; s.len()];
+            let mut found: Vec<(u32, M)> = Vec::new();
+            for (k, &q) in states.iter().enumerate() {
+                for &i in ix.holding_at(truth_key(s, q)) {
+                    let j = &mut slot[i as usize];
+                    if *j == u32::MAX {
+                        *j = found.len() as u32;
+                        found.push((i, M::empty(words)));
+                    }
+                    found[*j as usize].1.set(k);
+                }
+            }
+            found.sort_unstable_by_key(|(i, _)| *i);
+            found
+        }
+        None => (0..s.len())
+            .filter_map(|i| {
+                let mut t = M::empty(words);
+                for (k, &q) in states.iter().enumerate() {
+                    if s.is_true(i, q) {
+                        t.set(k);
+                    }
+                }
+                (!t.is_empty()).then_some((i as u32, t))
+            })
+            .collect(),
+    };
+    let ekeys: Vec<usize> = if s.sensors.iter().any(|x| x.enabled.is_some()) {
+        states.iter().map(|&q| enable_key(s, q)).collect()
+    } else {
+        Vec::new()
+    };
+    let mut seen: FxHashSet<(M, M)> = FxHashSet::default();
+    let mut out = Vec::new();
+    for (i, t) in truth {
+        let en = match &s.sensors[i as usize].enabled {
+            None => root.clone(),
+            Some(m) => {
+                let mut en = M::empty(words);
+                for (k, &key) in ekeys.iter().enumerate() {
+                    if m.contains(key) {
+                        en.set(k);
+                    }
+                }
+                en
+            }
+        };
+        let tt = t.and(&en);
+        if tt.is_empty() || tt == en {
+            continue; // cuts no sub-belief it is enabled on
+        }
+        // Sensors enabled alike that cut alike (or into complementary parts) are one.
+        let canon = if tt.contains(en.first()) {
+            tt
+        } else {
+            en.andnot(&tt)
+        };
+        if seen.insert((en.clone(), canon)) {
+            out.push((i, t, en));
+        }
+    }
+    out
+}
+
+/// All positions 0..n.
+fn full<M: Mask>(n: usize) -> M {
+    let mut m = M::empty(n.div_ceil(64));
+    for i in 0..n {
+        m.set(i);
+    }
+    m
 }

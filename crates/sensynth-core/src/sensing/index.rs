@@ -1,0 +1,169 @@
+//! The sensors' truth transposed, so that a query finds the sensors that hold somewhere on its
+//! belief without testing every sensor at every state.
+//!
+//! Sensors store their truth over *truth keys* (`Sensors` docs): sensor i holds at q iff
+//! `truth[i]` contains `truth_key[via[q]]`. The index lists, per truth key, the sensors that
+//! hold there (CSR: `offsets` per key into `sensors`). A query over a belief of n states then
+//! builds the truth masks of the sensors that hold somewhere on it in O(n + Σ_q |sensors(q)|)
+//! instead of O(|sensors| · n) bit tests; a sensor that holds nowhere on the belief cuts
+//! nothing and is never looked at. Building the index costs O(|sensors| · keys / 64 + nnz)
+//! once per game; past [`MAX_ENTRIES`] entries it is not built and queries test every sensor.
+
+use crate::game::Sensors;
+
+/// Most (key, sensor) pairs an index holds (16 MiB of ids).
+pub(crate) const MAX_ENTRIES: usize = 1 << 22;
+
+/// Per truth key, the sensors whose formula holds there.
+#[derive(Clone, Debug)]
+pub(crate) struct SensorIndex {
+    /// What the index was built from: the address and length of the sensor list and the
+    /// number of truth keys (a sensing strategy serves one game; this guards the rest).
+    origin: (usize, usize, usize),
+    offsets: Vec<u32>,
+    sensors: Vec<u32>,
+}
+
+impl SensorIndex {
+    /// The index of `s`, or `None` when it would exceed [`MAX_ENTRIES`] entries.
+    pub(crate) fn build(s: &Sensors) -> Option<SensorIndex> {
+        let keys = s.num_truth_keys;
+        if keys >= MAX_ENTRIES || s.len() >= u32::MAX as usize {
+            return None;
+        }
+        let mut count = vec![0u32; keys + 1];
+        let mut total = 0usize;
+        for sensor in &s.sensors {
+            for k in sensor.truth.iter() {
+                count[k as usize + 1] += 1;
+                total += 1;
+                if total > MAX_ENTRIES {
+                    return None;
+                }
+            }
+        }
+        for k in 0..keys {
+            count[k + 1] += count[k];
+        }
+        let offsets = count.clone();
+        let mut sensors = vec![0u32; total];
+        // Sensors in index order, so each key's list is sorted.
+        for (i, sensor) in s.sensors.iter().enumerate() {
+            for k in sensor.truth.iter() {
+                let slot = &mut count[k as usize];
+                sensors[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+        }
+        Some(SensorIndex {
+            origin: origin(s),
+            offsets,
+            sensors,
+        })
+    }
+
+    /// Was the index built from `s`?
+    pub(crate) fn is_for(&self, s: &Sensors) -> bool {
+        self.origin == origin(s)
+    }
+
+    /// The sensors (in index order) that hold at truth key `key`.
+    #[inline]
+    pub(crate) fn holding_at(&self, key: usize) -> &[u32] {
+        &self.sensors[self.offsets[key] as usize..self.offsets[key + 1] as usize]
+    }
+}
+
+pub(crate) fn origin(s: &Sensors) -> (usize, usize, usize) {
+    (s.sensors.as_ptr() as usize, s.len(), s.num_truth_keys)
+}
+
+/// The truth key of state `q` (`Sensors::is_true` reads `truth[i]` there).
+#[inline]
+pub(crate) fn truth_key(s: &Sensors, q: u32) -> usize {
+    let m = s
+        .via
+        .as_ref()
+        .map_or(q as usize, |v| v[q as usize] as usize);
+    s.truth_key.as_ref().map_or(m, |k| k[m] as usize)
+}
+
+/// The enable key of state `q` (`Sensors::is_enabled` reads `enabled[i]` there).
+#[inline]
+pub(crate) fn enable_key(s: &Sensors, q: u32) -> usize {
+    let m = s
+        .via
+        .as_ref()
+        .map_or(q as usize, |v| v[q as usize] as usize);
+    s.enable_key.as_ref().map_or(m, |k| k[m] as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::game::Sensor;
+    use crate::StateSet;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::sync::Arc;
+
+    /// Random sensors over keys (or identity keys), seen through a random state map, as in
+    /// a product.
+    fn random_sensors(rng: &mut ChaCha8Rng) -> (Sensors, usize) {
+        let n = rng.random_range(1..40);
+        let arena = rng.random_range(1..20usize);
+        let mut key_map = |rng: &mut ChaCha8Rng| -> (Option<Arc<Vec<u32>>>, usize) {
+            if rng.random_bool(0.3) {
+                return (None, arena);
+            }
+            let k = rng.random_range(1..10);
+            let map = (0..arena).map(|_| rng.random_range(0..k as u32)).collect();
+            (Some(Arc::new(map)), k)
+        };
+        let (truth_key, tk) = key_map(rng);
+        let (enable_key, ek) = key_map(rng);
+        let sensors = (0..rng.random_range(0..12))
+            .map(|i| Sensor {
+                name: format!("s{i}"),
+                truth: StateSet::from_ids(tk, (0..tk as u32).filter(|_| rng.random_bool(0.3))),
+                enabled: rng.random_bool(0.5).then(|| {
+                    StateSet::from_ids(ek, (0..ek as u32).filter(|_| rng.random_bool(0.7)))
+                }),
+            })
+            .collect();
+        let via = (0..n).map(|_| rng.random_range(0..arena as u32)).collect();
+        let s = Sensors {
+            via: Some(Arc::new(via)),
+            truth_key,
+            enable_key,
+            num_truth_keys: tk,
+            num_enable_keys: ek,
+            sensors,
+        };
+        s.check(n).expect("a valid sensor set");
+        (s, n)
+    }
+
+    #[test]
+    fn the_index_and_the_keys_agree_with_the_sensors() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..300 {
+            let (s, n) = random_sensors(&mut rng);
+            let index = SensorIndex::build(&s).expect("small");
+            assert!(index.is_for(&s));
+            for q in 0..n as u32 {
+                let holding: Vec<u32> = (0..s.len() as u32)
+                    .filter(|&i| s.is_true(i as usize, q))
+                    .collect();
+                assert_eq!(index.holding_at(truth_key(&s, q)), &holding[..]);
+                for i in 0..s.len() {
+                    let en = s.sensors[i]
+                        .enabled
+                        .as_ref()
+                        .is_none_or(|m| m.contains(enable_key(&s, q)));
+                    assert_eq!(en, s.is_enabled(i, q));
+                }
+            }
+        }
+    }
+}
