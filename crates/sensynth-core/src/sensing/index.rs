@@ -112,7 +112,7 @@ mod tests {
     fn random_sensors(rng: &mut ChaCha8Rng) -> (Sensors, usize) {
         let n = rng.random_range(1..40);
         let arena = rng.random_range(1..20usize);
-        let mut key_map = |rng: &mut ChaCha8Rng| -> (Option<Arc<Vec<u32>>>, usize) {
+        let key_map = |rng: &mut ChaCha8Rng| -> (Option<Arc<Vec<u32>>>, usize) {
             if rng.random_bool(0.3) {
                 return (None, arena);
             }

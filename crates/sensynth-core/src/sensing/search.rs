@@ -29,7 +29,7 @@ use super::mask::{and_count_in, Mask};
 use super::{Entry, SensingAnswer};
 use crate::game::Game;
 use crate::progress::{ProgressMode, ProgressTables};
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
 use std::rc::Rc;
 
 /// Per action, masks over the positions of the queried belief.
@@ -53,10 +53,14 @@ impl<M> Actions<M> {
 enum Conflicts<M> {
     /// Not the paper's mode.
     Unused,
-    /// Positions grouped by (WS(q), allow(q)): per type its nonzero words (word index,
-    /// word), and `conflict[t * types + u]`.
+    /// Positions grouped into conflict classes: states with the same WS action and allow(q)
+    /// are interchangeable, and so are types whose conflicts are the same. Per word k of the
+    /// positions, the classes present there with their bits: `entries[off[k]..off[k+1]]`;
+    /// `conflict[t * classes + u]`.
     Types {
-        words: Vec<Vec<(u32, u64)>>,
+        classes: usize,
+        off: Vec<u32>,
+        entries: Vec<(u32, u64)>,
         conflict: Vec<bool>,
     },
     /// Per position, the positions it conflicts with.
@@ -80,11 +84,9 @@ type Node = (Entry, Option<Rc<Plan>>);
 pub(crate) struct Search<'a, M: Mask> {
     mode: ProgressMode,
     states: &'a [u32],
-    /// Usable sensors: (index, truth mask, enabled mask), distinct cuts of the root, in
-    /// index order.
-    sensors: Vec<(u32, M, M)>,
-    /// Per usable sensor: is it enabled on the whole queried belief?
-    enabled_everywhere: Vec<bool>,
+    /// Usable sensors: (index, truth mask, enabled mask or `None` on the whole belief),
+    /// distinct cuts of the root, in index order.
+    sensors: Vec<(u32, M, Option<M>)>,
     acts: Actions<M>,
     conflicts: Conflicts<M>,
     /// Positions that keep f_P undefined on every belief holding them: outside Win₁, and in
@@ -137,13 +139,10 @@ impl<'a, M: Mask> Search<'a, M> {
             Conflicts::Unused
         };
         let sensors = sensors(game, index, states, words);
-        let root = full::<M>(n);
-        let enabled_everywhere = sensors.iter().map(|(_, _, en)| *en == root).collect();
         Search {
             mode,
             states,
             sensors,
-            enabled_everywhere,
             acts,
             conflicts,
             unreach: if mode == ProgressMode::Paper {
@@ -197,31 +196,43 @@ impl<'a, M: Mask> Search<'a, M> {
         let mut narrowed: Vec<u32> = Vec::with_capacity(cands.len());
         // (score, position in self.sensors)
         let mut found: Vec<(u64, u32)> = Vec::new();
-        let b_counts: Vec<u64> = match &self.conflicts {
-            Conflicts::Types { words, .. } => words
-                .iter()
-                .map(|ws| count_in(ws, lo, hi, |k| bw[k]))
-                .collect(),
-            _ => Vec::new(),
-        };
+        let mut b_counts: Vec<u64> = Vec::new();
+        if let Conflicts::Types {
+            classes,
+            off,
+            entries,
+            ..
+        } = &self.conflicts
+        {
+            b_counts = vec![0; *classes];
+            count_classes(off, entries, lo, bw, |k| bw[k], &mut b_counts);
+        }
         let mut t_counts = vec![0u64; b_counts.len()];
         for &s in cands.iter() {
             let (_, t, en) = &self.sensors[s as usize];
             let tw = &t.words()[lo..hi];
-            let c = and_count_in(bw, tw);
+            let c = match &self.conflicts {
+                // The classes hold every position of b (b has no bad position here).
+                Conflicts::Types { off, entries, .. } => {
+                    t_counts.iter_mut().for_each(|x| *x = 0);
+                    count_classes(off, entries, lo, bw, |k| bw[k] & tw[k], &mut t_counts);
+                    t_counts.iter().sum::<u64>() as usize
+                }
+                _ => and_count_in(bw, tw),
+            };
             if c == 0 || c == nb {
                 continue; // its truth cuts no sub-belief of b
             }
             narrowed.push(s);
-            if !self.enabled_everywhere[s as usize] && !subset_in(bw, &en.words()[lo..hi]) {
+            if en
+                .as_ref()
+                .is_some_and(|en| !subset_in(bw, &en.words()[lo..hi]))
+            {
                 continue;
             }
             let score = match &self.conflicts {
                 Conflicts::Unused => c.min(nb - c) as u64,
-                Conflicts::Types { words, conflict } => {
-                    for (tc, ws) in t_counts.iter_mut().zip(words) {
-                        *tc = count_in(ws, lo, hi, |k| bw[k] & tw[k]);
-                    }
+                Conflicts::Types { conflict, .. } => {
                     separated_by_types(conflict, &t_counts, &b_counts)
                 }
                 Conflicts::Rows(rows) => {
@@ -297,27 +308,32 @@ impl<'a, M: Mask> Search<'a, M> {
     fn lower_bound(&self, b: &M) -> u32 {
         let c = match &self.conflicts {
             Conflicts::Unused => return 1,
-            Conflicts::Types { words, conflict } => {
-                // States of one type do not conflict (no type conflicts with itself here), so
-                // the greedy clique over positions takes at most the first state of each type,
-                // and it takes it iff its type conflicts with the types taken before.
-                let ty = words.len();
-                let mut firsts: Vec<(usize, usize)> = words
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(t, ws)| {
-                        ws.iter()
-                            .find(|&&(k, w)| b.words()[k as usize] & w != 0)
-                            .map(|&(k, w)| {
-                                let x = b.words()[k as usize] & w;
-                                (k as usize * 64 + x.trailing_zeros() as usize, t)
-                            })
-                    })
-                    .collect();
+            Conflicts::Types {
+                classes,
+                off,
+                entries,
+                conflict,
+            } => {
+                // States of one class do not conflict (no class conflicts with itself here),
+                // and two classes conflict alike, so the greedy clique over positions takes at
+                // most the first state of each class, and takes it iff its class conflicts with
+                // the classes taken before.
+                let (lo, hi) = b.range();
+                let mut firsts: Vec<(usize, usize)> = Vec::with_capacity(*classes);
+                let mut seen = vec![false; *classes];
+                for k in lo..hi {
+                    let w = b.words()[k];
+                    for &(u, m) in &entries[off[k] as usize..off[k + 1] as usize] {
+                        if w & m != 0 && !seen[u as usize] {
+                            seen[u as usize] = true;
+                            firsts.push((k * 64 + (w & m).trailing_zeros() as usize, u as usize));
+                        }
+                    }
+                }
                 firsts.sort_unstable();
                 let mut clique: Vec<usize> = Vec::new();
                 for (_, t) in firsts {
-                    if clique.iter().all(|&u| conflict[t * ty + u]) {
+                    if clique.iter().all(|&u| conflict[t * classes + u]) {
                         clique.push(t);
                     }
                 }
@@ -519,14 +535,32 @@ impl<'a, M: Mask> Search<'a, M> {
     }
 }
 
-/// Σ over a type's nonzero words in lo..hi of popcount(word & f(word index - lo)).
+/// Adds to `counts[u]`, for each class u, popcount(f(k) & class bits) over the words
+/// k = lo..lo + b.len() (f takes k - lo).
 #[inline]
-fn count_in(words: &[(u32, u64)], lo: usize, hi: usize, f: impl Fn(usize) -> u64) -> u64 {
-    words
-        .iter()
-        .filter(|&&(k, _)| (lo..hi).contains(&(k as usize)))
-        .map(|&(k, w)| (w & f(k as usize - lo)).count_ones() as u64)
-        .sum()
+fn count_classes(
+    off: &[u32],
+    entries: &[(u32, u64)],
+    lo: usize,
+    b: &[u64],
+    f: impl Fn(usize) -> u64,
+    counts: &mut [u64],
+) {
+    for k in 0..b.len() {
+        let x = f(k);
+        if x == 0 {
+            continue;
+        }
+        let es = &entries[off[lo + k] as usize..off[lo + k + 1] as usize];
+        if let [(u, _)] = es {
+            // One class in the word: all its bits are that class's.
+            counts[*u as usize] += x.count_ones() as u64;
+        } else {
+            for &(u, m) in es {
+                counts[u as usize] += (x & m).count_ones() as u64;
+            }
+        }
+    }
 }
 
 /// Conflicting pairs between the true part (`t_counts` states per type) and the false part
@@ -686,18 +720,7 @@ fn conflicts<M: Mask>(
         // The clique bound by types assumes that no type conflicts with itself (WS(q) is
         // allowed at q, as in every solution the solver returns); otherwise use the rows.
         if (0..ty).all(|t| !conflict[t * ty + t]) {
-            let words = masks
-                .iter()
-                .map(|m| {
-                    m.words()
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, &w)| w != 0)
-                        .map(|(k, &w)| (k as u32, w))
-                        .collect()
-                })
-                .collect();
-            return Conflicts::Types { words, conflict };
+            return classes(&masks, &conflict, words);
         }
     }
     let mut rows = vec![M::empty(words); n];
@@ -715,15 +738,64 @@ fn conflicts<M: Mask>(
     Conflicts::Rows(rows)
 }
 
-/// The usable sensors of the query: (index, truth mask, enabled mask) of each sensor that
-/// cuts some sub-belief it is enabled on, the first (by index) of those that cut the root
-/// alike.
+/// Types merged into conflict classes (types with the same conflict row), as per-word
+/// entries.
+fn classes<M: Mask>(masks: &[M], conflict: &[bool], words: usize) -> Conflicts<M> {
+    let ty = masks.len();
+    // A mask's own length (a small mask has two words whatever the belief's size).
+    let words = M::empty(words).words().len();
+    let mut class_of: FxHashMap<&[bool], usize> = FxHashMap::default();
+    let mut rep: Vec<usize> = Vec::new();
+    let of: Vec<usize> = (0..ty)
+        .map(|t| {
+            *class_of
+                .entry(&conflict[t * ty..(t + 1) * ty])
+                .or_insert_with(|| {
+                    rep.push(t);
+                    rep.len() - 1
+                })
+        })
+        .collect();
+    let classes = rep.len();
+    let mut merged = vec![0u64; classes * words];
+    for (t, m) in masks.iter().enumerate() {
+        for (k, &w) in m.words().iter().enumerate() {
+            merged[of[t] * words + k] |= w;
+        }
+    }
+    let mut off = Vec::with_capacity(words + 1);
+    let mut entries = Vec::new();
+    off.push(0);
+    for k in 0..words {
+        for u in 0..classes {
+            let w = merged[u * words + k];
+            if w != 0 {
+                entries.push((u as u32, w));
+            }
+        }
+        off.push(entries.len() as u32);
+    }
+    let conflict = (0..classes)
+        .flat_map(|t| (0..classes).map(move |u| (t, u)))
+        .map(|(t, u)| conflict[rep[t] * ty + rep[u]])
+        .collect();
+    Conflicts::Types {
+        classes,
+        off,
+        entries,
+        conflict,
+    }
+}
+
+/// The usable sensors of the query: (index, truth mask, enabled mask or `None` when enabled
+/// on the whole belief) of each sensor that cuts some sub-belief it is enabled on, the first
+/// (by index) of those that cut the root alike.
 fn sensors<M: Mask>(
     game: &Game,
     index: Option<&SensorIndex>,
     states: &[u32],
     words: usize,
-) -> Vec<(u32, M, M)> {
+) -> Vec<(u32, M, Option<M>)> {
     let s = &game.sensors;
     let n = states.len();
     let root = full::<M>(n);
@@ -763,32 +835,44 @@ fn sensors<M: Mask>(
     } else {
         Vec::new()
     };
-    let mut seen: FxHashSet<(M, M)> = FxHashSet::default();
-    let mut out = Vec::new();
+    // Sensors enabled alike that cut alike (or into complementary parts) are one: the first
+    // by index is kept. A cut is named by its part holding the first enabled position.
+    let mut kept: FxHashMap<u64, Vec<usize>> = FxHashMap::default();
+    let mut out: Vec<(u32, M, Option<M>)> = Vec::new();
     for (i, t) in truth {
-        let en = match &s.sensors[i as usize].enabled {
-            None => root.clone(),
-            Some(m) => {
-                let mut en = M::empty(words);
-                for (k, &key) in ekeys.iter().enumerate() {
-                    if m.contains(key) {
-                        en.set(k);
-                    }
+        let en = s.sensors[i as usize].enabled.as_ref().and_then(|m| {
+            let mut en = M::empty(words);
+            for (k, &key) in ekeys.iter().enumerate() {
+                if m.contains(key) {
+                    en.set(k);
                 }
-                en
             }
-        };
-        let tt = t.and(&en);
-        if tt.is_empty() || tt == en {
+            // Enabled on the whole belief is enabled everywhere, as far as the query goes.
+            (en != root).then_some(en)
+        });
+        let e = en.as_ref().unwrap_or(&root);
+        let c = t.and_count(e);
+        if c == 0 || c == e.count() {
             continue; // cuts no sub-belief it is enabled on
         }
-        // Sensors enabled alike that cut alike (or into complementary parts) are one.
-        let canon = if tt.contains(en.first()) {
-            tt
-        } else {
-            en.andnot(&tt)
-        };
-        if seen.insert((en.clone(), canon)) {
+        let key_true = t.contains(e.first());
+        let h = key_hash(e.words(), t.words(), key_true)
+            ^ en.as_ref()
+                .map_or(0, |m| key_hash(m.words(), m.words(), true).rotate_left(17));
+        let same = kept.entry(h).or_default();
+        let dup = same.iter().any(|&o| {
+            let (_, t2, en2) = &out[o];
+            *en2 == en
+                && same_key(
+                    e.words(),
+                    t.words(),
+                    key_true,
+                    t2.words(),
+                    t2.contains(e.first()),
+                )
+        });
+        if !dup {
+            same.push(out.len());
             out.push((i, t, en));
         }
     }
