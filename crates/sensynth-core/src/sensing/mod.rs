@@ -24,8 +24,12 @@
 //! cache keyed by belief (the paper's Remark), which can be saved and loaded. A node budget
 //! bounds each query.
 //!
-//! In the paper's mode f_P(B) is defined iff B ⊆ Win₁ and WS(q) ∈ allow(q') for all q, q' ∈ B,
-//! so Reach is tested with a precomputed pairwise conflict mask per state.
+//! Reach is tested on per-action masks over the queried belief (f_P(B) is defined in the
+//! paper's mode iff B ⊆ Win₁ and every WS(q) lies in allow(B), and allow(B) is the set of
+//! actions whose mask holds B), and the paper's conflict relation is counted by classes of
+//! interchangeable states; the sensors that hold somewhere on the belief are found through
+//! the transposed sensor truth ([`index`]). See [`search`] for the details and
+//! docs/algorithms.md for the measurements.
 
 mod cache;
 mod index;
