@@ -28,7 +28,7 @@
 //! paper's mode iff B ⊆ Win₁ and every WS(q) lies in allow(B), and allow(B) is the set of
 //! actions whose mask holds B), and the paper's conflict relation is counted by classes of
 //! interchangeable states; the sensors that hold somewhere on the belief are found through
-//! the transposed sensor truth ([`index`]). See [`search`] for the details and
+//! the transposed sensor truth (module `index`). See module `search` for the details and
 //! docs/algorithms.md for the measurements.
 
 mod cache;
