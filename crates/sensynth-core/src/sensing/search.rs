@@ -193,7 +193,8 @@ impl<'a, M: Mask> Search<'a, M> {
         let bw = &b.words()[lo..hi];
         let nb = b.count();
         let first = b.first();
-        let mut narrowed: Vec<u32> = Vec::with_capacity(cands.len());
+        // The candidates that still cut b, copied only once one is dropped.
+        let mut narrowed: Option<Vec<u32>> = None;
         // (score, position in self.sensors)
         let mut found: Vec<(u64, u32)> = Vec::new();
         let mut b_counts: Vec<u64> = Vec::new();
@@ -208,7 +209,7 @@ impl<'a, M: Mask> Search<'a, M> {
             count_classes(off, entries, lo, bw, |k| bw[k], &mut b_counts);
         }
         let mut t_counts = vec![0u64; b_counts.len()];
-        for &s in cands.iter() {
+        for (x, &s) in cands.iter().enumerate() {
             let (_, t, en) = &self.sensors[s as usize];
             let tw = &t.words()[lo..hi];
             let c = match &self.conflicts {
@@ -221,9 +222,13 @@ impl<'a, M: Mask> Search<'a, M> {
                 _ => and_count_in(bw, tw),
             };
             if c == 0 || c == nb {
-                continue; // its truth cuts no sub-belief of b
+                // Its truth cuts no sub-belief of b.
+                narrowed.get_or_insert_with(|| cands[..x].to_vec());
+                continue;
             }
-            narrowed.push(s);
+            if let Some(v) = &mut narrowed {
+                v.push(s);
+            }
             if en
                 .as_ref()
                 .is_some_and(|en| !subset_in(bw, &en.words()[lo..hi]))
@@ -290,11 +295,7 @@ impl<'a, M: Mask> Search<'a, M> {
                 }
             }
         }
-        let cands = if narrowed.len() == cands.len() {
-            cands.clone()
-        } else {
-            Rc::from(narrowed)
-        };
+        let cands = narrowed.map_or_else(|| cands.clone(), Rc::from);
         Plan {
             splits: splits.into_boxed_slice(),
             cands,
@@ -691,7 +692,12 @@ fn conflicts<M: Mask>(
     let mut types: FxHashMap<(u32, &[u64]), usize> = FxHashMap::default();
     let mut reps: Vec<u32> = Vec::new();
     let mut masks: Vec<M> = Vec::new();
-    let max_types = ((n * words) as f64).sqrt() as usize + 1;
+    // Tiny beliefs keep the per-state rows: building the classes costs more than it saves.
+    let max_types = if n <= 32 {
+        0
+    } else {
+        ((n * words) as f64).sqrt() as usize + 1
+    };
     let mut too_many = false;
     for (k, &q) in states.iter().enumerate() {
         let Some(a) = tables.ws(q).filter(|_| !bad.contains(k)) else {
