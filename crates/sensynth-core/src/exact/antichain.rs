@@ -304,9 +304,7 @@ fn meet(a: &[Elem], b: &[Elem], budget: &mut Budget<'_>) -> Option<Vec<Elem>> {
             let e: Elem = x.iter().zip(y.iter()).map(|(p, q)| p & q).collect();
             insert(&mut out, e);
             pairs = pairs.wrapping_add(1);
-            if pairs % 4096 == 0
-                && !budget.tick("sure winning (antichains)", 0, out.len() as u64)
-            {
+            if pairs % 4096 == 0 && !budget.tick("sure winning (antichains)", 0, out.len() as u64) {
                 return None;
             }
         }

@@ -139,6 +139,7 @@ mod tests {
             num_truth_keys: tk,
             num_enable_keys: ek,
             sensors,
+            ..Sensors::default()
         };
         s.check(n).expect("a valid sensor set");
         (s, n)
