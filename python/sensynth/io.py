@@ -825,9 +825,9 @@ def game_to_dict(game: Game) -> dict[str, Any]:
             if err["delay"]:
                 entry["delay"] = err["delay"]
             continue
-        for k in ("false_positive", "false_negative", "delay"):
-            if err[k]:
-                entry[k] = err[k]
+        for key in ("false_positive", "false_negative", "delay"):
+            if err[key]:
+                entry[key] = err[key]
     return {
         "format": FORMAT,
         "version": VERSION,
