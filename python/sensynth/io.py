@@ -808,13 +808,7 @@ def game_to_dict(game: Game) -> dict[str, Any]:
     for i, (entry, err) in enumerate(zip(sensors, game.sensor_errors, strict=False)):
         if err["table"] is not None:
             truth = game.sensor_truth(entry["name"])
-            k = int(err["answers"])
-            table = np.array(
-                [
-                    [_core.sensor_likelihood(game.core, i, q, j) for j in range(k)]
-                    for q in range(game.num_states)
-                ]
-            )
+            table = _core.sensor_likelihoods(game.core, i)
             rows = as_truth_rows(table, truth)
             if rows is None:
                 raise InvalidArgumentError(

@@ -42,6 +42,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(noisy::with_sensor_errors, m)?)?;
     m.add_function(wrap_pyfunction!(noisy::sensor_errors, m)?)?;
     m.add_function(wrap_pyfunction!(noisy::sensor_likelihood, m)?)?;
+    m.add_function(wrap_pyfunction!(noisy::sensor_likelihoods, m)?)?;
     m.add("DEFAULT_RISK", sensynth_core::noisy::DEFAULT_RISK)?;
     m.add(
         "DEFAULT_READING_BUDGET",

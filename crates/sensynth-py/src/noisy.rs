@@ -133,6 +133,30 @@ pub fn sensor_errors<'py>(py: Python<'py>, game: &Game) -> PyResult<Vec<Bound<'p
     Ok(out)
 }
 
+/// The likelihood table of sensor `sensor`: states × answers, P(answer | state).
+#[pyfunction]
+pub fn sensor_likelihoods<'py>(
+    py: Python<'py>,
+    game: &Game,
+    sensor: usize,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    use numpy::{PyArray1, PyArrayMethods};
+    let g = &game.inner;
+    if sensor >= g.sensors.len() {
+        return Err(Error::invalid(format!(
+            "sensor index {sensor} out of range ({} sensors)",
+            g.sensors.len()
+        )))
+        .py();
+    }
+    let (n, k) = (g.num_states(), g.sensors.num_answers(sensor));
+    let flat: Vec<f64> = (0..n as u32)
+        .flat_map(|q| (0..k).map(move |j| (q, j)))
+        .map(|(q, j)| g.sensors.likelihood(sensor, q, j))
+        .collect();
+    PyArray1::from_vec(py, flat).reshape([n, k as usize])
+}
+
 /// P(sensor `sensor` answers `answer` | state `state`).
 #[pyfunction]
 pub fn sensor_likelihood(game: &Game, sensor: usize, state: u32, answer: u32) -> PyResult<f64> {
