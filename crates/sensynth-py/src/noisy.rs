@@ -133,6 +133,17 @@ pub fn sensor_errors<'py>(py: Python<'py>, game: &Game) -> PyResult<Vec<Bound<'p
     Ok(out)
 }
 
+fn check_sensor(g: &sensynth_core::game::Game, sensor: usize) -> PyResult<()> {
+    if sensor >= g.sensors.len() {
+        return Err(Error::invalid(format!(
+            "sensor index {sensor} out of range ({} sensors)",
+            g.sensors.len()
+        )))
+        .py();
+    }
+    Ok(())
+}
+
 /// The likelihood table of sensor `sensor`: states × answers, P(answer | state).
 #[pyfunction]
 pub fn sensor_likelihoods<'py>(
@@ -142,13 +153,7 @@ pub fn sensor_likelihoods<'py>(
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     use numpy::{PyArray1, PyArrayMethods};
     let g = &game.inner;
-    if sensor >= g.sensors.len() {
-        return Err(Error::invalid(format!(
-            "sensor index {sensor} out of range ({} sensors)",
-            g.sensors.len()
-        )))
-        .py();
-    }
+    check_sensor(g, sensor)?;
     let (n, k) = (g.num_states(), g.sensors.num_answers(sensor));
     let flat: Vec<f64> = (0..n as u32)
         .flat_map(|q| (0..k).map(move |j| (q, j)))
@@ -161,13 +166,7 @@ pub fn sensor_likelihoods<'py>(
 #[pyfunction]
 pub fn sensor_likelihood(game: &Game, sensor: usize, state: u32, answer: u32) -> PyResult<f64> {
     let g = &game.inner;
-    if sensor >= g.sensors.len() {
-        return Err(Error::invalid(format!(
-            "sensor index {sensor} out of range ({} sensors)",
-            g.sensors.len()
-        )))
-        .py();
-    }
+    check_sensor(g, sensor)?;
     if state as usize >= g.num_states() {
         return Err(Error::UnknownState {
             context: "sensor_likelihood()".into(),

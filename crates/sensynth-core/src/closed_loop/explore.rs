@@ -76,18 +76,8 @@ impl ClosedLoop {
     /// The path from an initial configuration to `c` along first-discovery edges (a shortest
     /// one, by breadth-first order).
     pub fn path_to(&self, target: u32) -> Path {
-        let mut steps = Vec::new();
-        let mut c = target;
-        while let Some((p, s)) = &self.parent[c as usize] {
-            steps.push(s.clone());
-            c = *p;
-        }
-        steps.reverse();
-        Path {
-            initial_state: self.state[c as usize],
-            steps,
-            belief: self.belief_of(target).states().to_vec(),
-        }
+        let belief = self.belief_of(target).states().to_vec();
+        super::path_along(&self.parent, &self.state, target, belief)
     }
 
     fn intern_belief(&mut self, b: Belief) -> u32 {

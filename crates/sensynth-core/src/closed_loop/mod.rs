@@ -97,22 +97,56 @@ pub struct Verification {
 /// (true state, belief) pairs.
 type Configurations = Vec<(u32, Vec<u32>)>;
 
+/// The path from an initial configuration to `target` along first-discovery edges (`parent`),
+/// ending with `belief`.
+pub(crate) fn path_along(
+    parent: &[Option<(u32, Step)>],
+    state: &[u32],
+    target: u32,
+    belief: Vec<u32>,
+) -> Path {
+    let mut steps = Vec::new();
+    let mut c = target;
+    while let Some((p, s)) = &parent[c as usize] {
+        steps.push(s.clone());
+        c = *p;
+    }
+    steps.reverse();
+    Path {
+        initial_state: state[c as usize],
+        steps,
+        belief,
+    }
+}
+
+/// Why the task may fail with positive probability in an explored closed loop: a losing
+/// stop (with no members), or an end component avoiding F — the configuration to show a path
+/// to, and the component's members.
+pub(crate) fn losing_configurations(
+    kind: &[Kind],
+    succ: &[Vec<u32>],
+    state: &[u32],
+    accepting: &crate::stateset::StateSet,
+) -> Option<(u32, Vec<u32>)> {
+    let n = kind.len();
+    if let Some(c) = (0..n).find(|&c| kind[c] == Kind::Loss) {
+        return Some((c as u32, Vec::new()));
+    }
+    let cand: Vec<bool> = (0..n)
+        .map(|c| {
+            !accepting.contains(state[c] as usize) && !matches!(kind[c], Kind::Win | Kind::Loss)
+        })
+        .collect();
+    let members = end_components::end_component_avoiding(kind, succ, cand)?;
+    let first = *members.iter().min()?;
+    Some((first, members))
+}
+
 /// Why the task may fail with positive probability: a path to a losing stop or into an end
 /// component avoiding F, with some of the component's configurations.
 fn losing_witness(cl: &ClosedLoop, sol: &Solution) -> Option<(Path, Configurations)> {
-    let n = cl.len();
-    if let Some(c) = (0..n).find(|&c| cl.kind[c] == Kind::Loss) {
-        return Some((cl.path_to(c as u32), Vec::new()));
-    }
-    let accepting = &sol.game().accepting;
-    let cand: Vec<bool> = (0..n)
-        .map(|c| {
-            !accepting.contains(cl.state[c] as usize)
-                && !matches!(cl.kind[c], Kind::Win | Kind::Loss)
-        })
-        .collect();
-    let members = end_components::end_component_avoiding(&cl.kind, &cl.succ, cand)?;
-    let first = *members.iter().min()?;
+    let (first, members) =
+        losing_configurations(&cl.kind, &cl.succ, &cl.state, &sol.game().accepting)?;
     let configurations = members
         .iter()
         .take(20)

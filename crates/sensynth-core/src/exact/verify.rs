@@ -13,8 +13,7 @@
 
 use super::controller::{AlmostSureController, SureController};
 use super::knowledge::Move;
-use crate::closed_loop::end_components::end_component_avoiding;
-use crate::closed_loop::{Kind, Path, Step, Verification};
+use crate::closed_loop::{losing_configurations, path_along, Kind, Path, Step, Verification};
 use crate::composite::StepKind;
 use crate::error::{Error, Result};
 use crate::game::{Game, Player};
@@ -144,20 +143,10 @@ struct Explored {
 
 impl Explored {
     fn path_to(&self, target: u32) -> Path {
-        let mut steps = Vec::new();
-        let mut c = target;
-        while let Some((p, s)) = &self.parent[c as usize] {
-            steps.push(s.clone());
-            c = *p;
-        }
-        steps.reverse();
-        Path {
-            initial_state: self.state[c as usize],
-            steps,
-            belief: self.memories[self.memory[target as usize] as usize]
-                .0
-                .clone(),
-        }
+        let belief = self.memories[self.memory[target as usize] as usize]
+            .0
+            .clone();
+        path_along(&self.parent, &self.state, target, belief)
     }
 }
 
@@ -274,18 +263,9 @@ pub fn verify_exact(strategy: ExactStrategy<'_>, max_configurations: u64) -> Res
     let accepting = &strategy.game().accepting;
     let (almost_sure, losing_loop, loop_configurations) = if !ex.complete {
         (None, None, Vec::new())
-    } else if let Some(c) = (0..n).find(|&c| ex.kind[c] == Kind::Loss) {
-        (Some(false), Some(ex.path_to(c as u32)), Vec::new())
     } else {
-        let cand: Vec<bool> = (0..n)
-            .map(|c| {
-                !accepting.contains(ex.state[c] as usize)
-                    && !matches!(ex.kind[c], Kind::Win | Kind::Loss)
-            })
-            .collect();
-        match end_component_avoiding(&ex.kind, &ex.succ, cand) {
-            Some(members) => {
-                let first = *members.iter().min().unwrap_or(&0);
+        match losing_configurations(&ex.kind, &ex.succ, &ex.state, accepting) {
+            Some((first, members)) => {
                 let configs = members
                     .iter()
                     .take(20)
