@@ -239,6 +239,18 @@ def solve_exact(
     )
 
 
+def controller_of(game: Game, controller: Any, context: str) -> ExactController:
+    """The exact controller given, or held by an :class:`ExactResult`, of ``game``."""
+    expect(game, Game, context, "game")
+    ctrl = controller.controller if isinstance(controller, ExactResult) else controller
+    if ctrl is None:
+        raise InvalidArgumentError(f"{context}: the result holds no controller")
+    expect(ctrl, ExactController, context, "controller")
+    if not ctrl.game.core.same_play(game.core):
+        raise InvalidArgumentError(f"{context}: the controller belongs to another game")
+    return ctrl
+
+
 def simulate_exact(
     game: Game,
     controller: ExactController | ExactResult,
@@ -254,13 +266,7 @@ def simulate_exact(
     uniformly among its choices. Returns totals and figures per 1000 steps comparable with
     ``simulate(...).summary()`` (``f_visits`` counts moves landing in F).
     """
-    expect(game, Game, "simulate_exact()", "game")
-    ctrl = controller.controller if isinstance(controller, ExactResult) else controller
-    if ctrl is None:
-        raise InvalidArgumentError("simulate_exact(): the result holds no controller")
-    expect(ctrl, ExactController, "simulate_exact()", "controller")
-    if not ctrl.game.core.same_play(game.core):
-        raise InvalidArgumentError("simulate_exact(): the controller belongs to another game")
+    ctrl = controller_of(game, controller, "simulate_exact()")
     natural(steps, "simulate_exact()", "steps")
     natural(seed, "simulate_exact()", "seed")
     run = ctrl.core.simulate(steps, seed)

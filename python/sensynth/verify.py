@@ -105,14 +105,9 @@ def verify(
     """
     expect(game, Game, "verify()", "game")
     if controller is not None:
-        from .exact import ExactController, ExactResult
+        from .exact import controller_of
 
-        ctrl = controller.controller if isinstance(controller, ExactResult) else controller
-        if ctrl is None:
-            raise InvalidArgumentError("verify(): controller: the result holds no controller")
-        expect(ctrl, ExactController, "verify()", "controller")
-        if not ctrl.game.core.same_play(game.core):
-            raise InvalidArgumentError("verify(): the controller belongs to another game")
+        ctrl = controller_of(game, controller, "verify()")
         if solution is not None:
             raise InvalidArgumentError(
                 "verify(): give a solution (the composite controller) or an exact controller, "
