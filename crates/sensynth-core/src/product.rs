@@ -557,6 +557,78 @@ mod tests {
     }
 
     #[test]
+    fn shrinking_attractors_keep_their_counters() {
+        // A sequence of attractors, each inside the previous domain minus the previous
+        // attractor, from the whole game: the kept counters must give what fresh attractors
+        // (counting every successor inside the domain first) give, for both players, both
+        // representations, one thread or several.
+        use crate::solve::attractor::{attract_with, Shrinking, Workspace};
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        for round in 0..60 {
+            let n = if round % 10 == 9 {
+                3000
+            } else {
+                1 + round % 50
+            };
+            let props = rng.random_range(0..3);
+            let arena = random_arena(&mut rng, n, props);
+            let dba = random_dba(&mut rng, props);
+            let mode = if round % 2 == 0 {
+                ProductMode::Explicit
+            } else {
+                ProductMode::Implicit
+            };
+            let g = product_with(&arena, &dba, None, None, mode).unwrap();
+            let n = g.num_states();
+            let player = if round % 4 < 2 {
+                Player::Environment
+            } else {
+                Player::System
+            };
+            let (threads, frontier) = if round % 3 == 0 {
+                (2, 1)
+            } else {
+                (1, usize::MAX)
+            };
+            let mut kept = Shrinking::new(player);
+            let mut d = StateSet::full(n);
+            for step in 0..4 {
+                let p = [0.02, 0.1, 0.3][rng.random_range(0..3)];
+                let mut t = StateSet::new(n);
+                for q in d.iter() {
+                    if rng.random_bool(p) {
+                        t.insert(q as usize);
+                    }
+                }
+                let (mut ws, mut fresh, mut fl) = (Workspace::default(), StateSet::new(0), vec![]);
+                let k1 = attract_with(
+                    &g,
+                    player,
+                    &t,
+                    &d,
+                    &mut ws,
+                    &mut fresh,
+                    Some(&mut fl),
+                    false,
+                    1,
+                    usize::MAX,
+                );
+                let (mut set, mut layer) = (StateSet::new(0), vec![]);
+                let k2 =
+                    kept.attract_with(&g, &t, &d, &mut set, Some(&mut layer), threads, frontier);
+                assert_eq!(
+                    (&fresh, &fl, k1),
+                    (&set, &layer, k2),
+                    "round {round} step {step}"
+                );
+                for q in set.iter() {
+                    d.remove(q as usize);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn parallel_implicit_attractors_match_the_explicit_ones() {
         use crate::solve::attractor::{attract_with, Workspace};
         let mut rng = ChaCha8Rng::seed_from_u64(17);

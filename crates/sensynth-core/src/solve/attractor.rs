@@ -175,7 +175,8 @@ pub fn attract_trap(
     )
 }
 
-/// How the opponent's counters are set (see [`attract`], [`attract_closed`], [`attract_trap`]).
+/// How the opponent's counters are set (see [`attract`], [`attract_closed`], [`attract_trap`],
+/// [`Shrinking`]).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Counting {
     /// Successors inside the domain, counted for every opponent state first.
@@ -184,6 +185,94 @@ pub enum Counting {
     Lazy,
     /// The degree (domains that trap the opponent).
     Degree,
+    /// The counters left in the workspace by the previous call (see [`Shrinking`]).
+    Kept,
+}
+
+/// The attractors of one player inside a domain that only shrinks: each call's domain is the
+/// previous call's domain minus the previous attractor, and every domain is closed (the
+/// environment's attractors of the Büchi iteration, which remove Attr₂(Z \ Y) from Z).
+///
+/// The opponent's counters are kept between calls. After Attr(T) inside D, the counter of an
+/// opponent state p of D \ Attr(T) has been decremented once per edge into Attr(T), so it
+/// is |succ(p) ∩ (D \ Attr(T))|: the counter the next call needs. A counter is set once,
+/// to the degree when the first domain is the whole game (every successor is inside), or at
+/// its first visit otherwise; so over all the calls no state's successors are read at all
+/// in the first case, and at most once in the second. That matters on implicit products,
+/// where reading a row computes every target. Cost of a call: its attractor's edges plus one
+/// pass over the states to set the status words.
+pub struct Shrinking {
+    player: Player,
+    ws: Workspace,
+    started: bool,
+}
+
+impl Shrinking {
+    /// No call made yet; the attractors will be `player`'s.
+    pub fn new(player: Player) -> Shrinking {
+        Shrinking {
+            player,
+            ws: Workspace::default(),
+            started: false,
+        }
+    }
+
+    /// Attr(`target`) inside `domain` into `set` (cleared first) and, if given, `layer`;
+    /// returns the number of layers. `domain` must be closed, and from the second call on be
+    /// the previous domain minus the previous attractor (the counters are wrong otherwise).
+    pub fn attract(
+        &mut self,
+        game: &Game,
+        target: &StateSet,
+        domain: &StateSet,
+        set: &mut StateSet,
+        layer: Option<&mut Vec<u32>>,
+    ) -> u32 {
+        self.attract_with(
+            game,
+            target,
+            domain,
+            set,
+            layer,
+            threads(),
+            PARALLEL_FRONTIER,
+        )
+    }
+
+    /// [`Shrinking::attract`] with an explicit number of threads and the smallest frontier
+    /// worth splitting (for tests).
+    #[allow(clippy::too_many_arguments)]
+    pub fn attract_with(
+        &mut self,
+        game: &Game,
+        target: &StateSet,
+        domain: &StateSet,
+        set: &mut StateSet,
+        layer: Option<&mut Vec<u32>>,
+        threads: usize,
+        parallel_frontier: usize,
+    ) -> u32 {
+        let counting = if self.started {
+            Counting::Kept
+        } else if domain.count() == game.num_states() {
+            Counting::Degree
+        } else {
+            Counting::Lazy
+        };
+        self.started = true;
+        attract_impl(
+            game,
+            self.player,
+            target,
+            domain,
+            &mut self.ws,
+            set,
+            layer,
+            counting,
+            threads,
+            parallel_frontier,
+        )
+    }
 }
 
 /// [`attract`] with an explicit number of threads and the smallest frontier worth splitting
@@ -276,6 +365,8 @@ pub fn attract_impl(
                                 Counting::Lazy => 0,
                                 Counting::Degree => g.degree(q) as u32,
                                 Counting::Eager => successors_in(game, domain, q),
+                                // A counter of the previous call (at least 1) or UNSEEN.
+                                Counting::Kept => *w,
                             };
                             if *w == 0 {
                                 vacuous.push(q);

@@ -4,9 +4,10 @@
 //! accepting states of Z that can stay in Z; if Y = Z stop, else remove Attr₂(Z \ Y) from Z.
 //! Each round is linear, at most |Q| rounds: O(|Q|·|E|) worst case, few rounds in practice.
 //! Every domain of the iteration is closed (an environment state of Z has all its moves in Z,
-//! a system state of Z some), so the environment's attractors, usually small, count the
-//! system's successors lazily; the system's attractors, usually most of Z, count eagerly
-//! in one streaming pass.
+//! a system state of Z some) and traps the environment, so the system's attractors count an
+//! environment state's moves by its degree; Z only ever loses the environment's attractors,
+//! so those keep their counters of system successors inside Z from one round to the next
+//! ([`super::attractor::Shrinking`]): they start at the degree and no row is read.
 //!
 //! Then the rank layers: W₀ = F ∩ Win₁ and W_i the states that Attr₁(W₀) inside Win₁ adds in
 //! its i-th breadth-first round (so ranks are canonical). A system state of W_i, i > 0, has a
@@ -17,7 +18,7 @@
 //! enabled move is lost by the player who must move there; a doomed state is lost for the
 //! system whoever owns it (the iteration starts outside the environment's attractor to them).
 
-use super::attractor::{attract_closed, attract_trap, Workspace};
+use super::attractor::{attract_trap, Shrinking, Workspace};
 use crate::error::{Error, Result};
 use crate::game::{Game, Player};
 use crate::stateset::StateSet;
@@ -154,19 +155,14 @@ fn winning(game: &Game) -> Winning {
     let g = &game.graph.graph;
     let mut z = StateSet::full(n);
     let mut ws = Workspace::default();
+    // Z only loses the environment's attractors, so their counters carry over (see
+    // `Shrinking`): no system state's successors are counted twice, or at all.
+    let mut env = Shrinking::new(Player::Environment);
     if !game.doomed.is_empty() {
         // Doomed states are lost whoever owns them: start from the complement of the
         // environment's attractor to them.
         let mut a = StateSet::new(n);
-        attract_closed(
-            game,
-            Player::Environment,
-            &game.doomed,
-            &z,
-            &mut ws,
-            &mut a,
-            None,
-        );
+        env.attract(game, &game.doomed, &z, &mut a, None);
         for q in a.iter() {
             z.remove(q as usize);
         }
@@ -213,18 +209,20 @@ fn winning(game: &Game) -> Winning {
         for q in y.iter() {
             d.remove(q as usize);
         }
-        attract_closed(game, Player::Environment, &d, &z, &mut ws, &mut a, None);
+        env.attract(game, &d, &z, &mut a, None);
         for q in a.iter() {
             z.remove(q as usize);
         }
         zc = z.count();
     }
     drop(ws);
+    drop(env);
     let (strategy, allowed) = strategy_and_allow(game, &z, &rank);
+    // In place (the same size), so the layers and the packed ranks do not coexist.
     let rank = rank
-        .iter()
+        .into_iter()
         .enumerate()
-        .map(|(q, &r)| pack(z.contains(q).then_some(r)))
+        .map(|(q, r)| pack(z.contains(q).then_some(r)))
         .collect();
     Winning {
         win: z,
