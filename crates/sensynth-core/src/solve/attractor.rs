@@ -16,7 +16,7 @@
 use crate::game::{Game, Player};
 use crate::parallel::threads;
 use crate::stateset::StateSet;
-use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+use std::sync::atomic::{AtomicU32, AtomicU8, Ordering::Relaxed};
 
 /// An attractor and the round in which each of its states joined (`u32::MAX` outside).
 #[derive(Clone, Debug)]
@@ -29,13 +29,84 @@ pub struct Attractor {
     pub num_layers: u32,
 }
 
-// Status words of `Workspace::count` besides the counters of opponent states. A counter
-// that reaches 0 is being claimed; it becomes DONE right after.
-const OUT: u32 = u32::MAX;
-const PLAYER: u32 = u32::MAX - 1;
-const DONE: u32 = u32::MAX - 2;
-/// An opponent state whose counter is computed at its first visit (closed domains).
-const UNSEEN: u32 = u32::MAX - 3;
+/// A word of [`Workspace`]: the counter of an opponent state, or one of four status values at
+/// the top of the type's range (outside the domain, the player's, attracted, not yet
+/// counted). A counter that reaches 0 is being claimed; it becomes DONE right after. The
+/// words are bytes when every degree is below the status values, `u32` otherwise: the
+/// attractor's cost is mostly cache misses on these words, and bytes put four times as many
+/// in the cache (the 22M words of the 64×64 case fit in 32 MiB of L3).
+trait Word: Send + Sync {
+    /// Outside the domain.
+    const OUT: u32;
+    /// The player's state, not attracted yet.
+    const PLAYER: u32 = Self::OUT - 1;
+    /// Attracted.
+    const DONE: u32 = Self::OUT - 2;
+    /// An opponent state whose counter is computed at its first visit (closed domains).
+    const UNSEEN: u32 = Self::OUT - 3;
+    fn zero() -> Self;
+    fn get(&mut self) -> u32;
+    fn set(&mut self, v: u32);
+    fn load(&self) -> u32;
+    fn store(&self, v: u32);
+    fn cas(&self, old: u32, new: u32) -> std::result::Result<u32, u32>;
+}
+
+impl Word for AtomicU32 {
+    const OUT: u32 = u32::MAX;
+    fn zero() -> Self {
+        AtomicU32::new(0)
+    }
+    #[inline]
+    fn get(&mut self) -> u32 {
+        *self.get_mut()
+    }
+    #[inline]
+    fn set(&mut self, v: u32) {
+        *self.get_mut() = v
+    }
+    #[inline]
+    fn load(&self) -> u32 {
+        AtomicU32::load(self, Relaxed)
+    }
+    #[inline]
+    fn store(&self, v: u32) {
+        AtomicU32::store(self, v, Relaxed)
+    }
+    #[inline]
+    fn cas(&self, old: u32, new: u32) -> std::result::Result<u32, u32> {
+        self.compare_exchange(old, new, Relaxed, Relaxed)
+    }
+}
+
+impl Word for AtomicU8 {
+    const OUT: u32 = u8::MAX as u32;
+    fn zero() -> Self {
+        AtomicU8::new(0)
+    }
+    #[inline]
+    fn get(&mut self) -> u32 {
+        *self.get_mut() as u32
+    }
+    #[inline]
+    fn set(&mut self, v: u32) {
+        *self.get_mut() = v as u8
+    }
+    #[inline]
+    fn load(&self) -> u32 {
+        AtomicU8::load(self, Relaxed) as u32
+    }
+    #[inline]
+    fn store(&self, v: u32) {
+        AtomicU8::store(self, v as u8, Relaxed)
+    }
+    #[inline]
+    fn cas(&self, old: u32, new: u32) -> std::result::Result<u32, u32> {
+        self.compare_exchange(old as u8, new as u8, Relaxed, Relaxed)
+            .map(u32::from)
+            .map_err(u32::from)
+    }
+}
 
 /// Frontiers smaller than this are processed on one thread.
 const PARALLEL_FRONTIER: usize = 1 << 14;
@@ -43,7 +114,9 @@ const PARALLEL_FRONTIER: usize = 1 << 14;
 /// Reusable buffers of [`attract`].
 #[derive(Default)]
 pub struct Workspace {
+    /// The words, as `u32` or as bytes (one of the two is empty).
     count: Vec<AtomicU32>,
+    small: Vec<AtomicU8>,
     frontier: Vec<u32>,
     next: Vec<u32>,
     vacuous: Vec<u32>,
@@ -61,56 +134,51 @@ fn successors_in(game: &Game, domain: &StateSet, p: u32) -> u32 {
 
 /// One predecessor visit on the single-threaded path: does `p` join now?
 #[inline]
-fn visit(word: &mut u32, fresh: impl FnOnce() -> u32) -> bool {
-    if *word == UNSEEN {
-        *word = fresh();
+fn visit<W: Word>(word: &mut W, fresh: impl FnOnce() -> u32) -> bool {
+    let mut v = word.get();
+    if v == W::UNSEEN {
+        v = fresh();
     }
-    match *word {
-        OUT | DONE | 0 => false,
-        PLAYER => {
-            *word = DONE;
-            true
-        }
-        c => {
-            *word = c - 1;
-            if c == 1 {
-                *word = DONE;
-            }
-            c == 1
-        }
+    if v == W::OUT || v == W::DONE || v == 0 {
+        word.set(v);
+        false
+    } else if v == W::PLAYER || v == 1 {
+        word.set(W::DONE);
+        true
+    } else {
+        word.set(v - 1);
+        false
     }
 }
 
 /// One predecessor visit shared between threads: true for the one thread that claims `p`.
 #[inline]
-fn visit_shared(word: &AtomicU32, fresh: impl Fn() -> u32) -> bool {
-    let mut v = word.load(Relaxed);
+fn visit_shared<W: Word>(word: &W, fresh: impl Fn() -> u32) -> bool {
+    let mut v = word.load();
     loop {
-        if v == UNSEEN {
+        if v == W::UNSEEN {
             // First visit: install the counter (one thread wins; the others reread).
             let c = fresh();
-            v = match word.compare_exchange(UNSEEN, c, Relaxed, Relaxed) {
+            v = match word.cas(W::UNSEEN, c) {
                 Ok(_) => c,
                 Err(now) => now,
             };
             continue;
         }
-        match v {
-            OUT | DONE | 0 => return false,
-            PLAYER => {
-                return word
-                    .compare_exchange(PLAYER, DONE, Relaxed, Relaxed)
-                    .is_ok()
-            }
-            c => match word.compare_exchange_weak(c, c - 1, Relaxed, Relaxed) {
-                Ok(_) => {
-                    if c == 1 {
-                        word.store(DONE, Relaxed);
-                    }
-                    return c == 1;
+        if v == W::OUT || v == W::DONE || v == 0 {
+            return false;
+        }
+        if v == W::PLAYER {
+            return word.cas(W::PLAYER, W::DONE).is_ok();
+        }
+        match word.cas(v, v - 1) {
+            Ok(_) => {
+                if v == 1 {
+                    word.store(W::DONE);
                 }
-                Err(now) => v = now,
-            },
+                return v == 1;
+            }
+            Err(now) => v = now,
         }
     }
 }
@@ -319,17 +387,76 @@ pub fn attract_impl(
     domain: &StateSet,
     ws: &mut Workspace,
     set: &mut StateSet,
-    mut layer: Option<&mut Vec<u32>>,
+    layer: Option<&mut Vec<u32>>,
     counting: Counting,
     threads: usize,
     parallel_frontier: usize,
 ) -> u32 {
     let n = game.num_states();
     let g = &game.graph.graph;
-    *set = StateSet::new(n);
-    if ws.count.len() != n {
-        ws.count = (0..n).map(|_| AtomicU32::new(0)).collect();
+    if ws.count.len().max(ws.small.len()) != n {
+        let max_degree = (0..n as u32).map(|q| g.degree(q)).max().unwrap_or(0);
+        ws.count = Vec::new();
+        ws.small = Vec::new();
+        if max_degree < AtomicU8::UNSEEN as usize {
+            ws.small = (0..n).map(|_| AtomicU8::zero()).collect();
+        } else {
+            ws.count = (0..n).map(|_| AtomicU32::zero()).collect();
+        }
     }
+    let args = Args {
+        game,
+        player,
+        target,
+        domain,
+        counting,
+        threads,
+        parallel_frontier,
+    };
+    if ws.small.is_empty() && n > 0 {
+        let mut count = std::mem::take(&mut ws.count);
+        let k = run(&args, &mut count, ws, set, layer);
+        ws.count = count;
+        k
+    } else {
+        let mut small = std::mem::take(&mut ws.small);
+        let k = run(&args, &mut small, ws, set, layer);
+        ws.small = small;
+        k
+    }
+}
+
+/// The arguments of [`attract_impl`] that [`run`] only reads.
+struct Args<'a> {
+    game: &'a Game,
+    player: Player,
+    target: &'a StateSet,
+    domain: &'a StateSet,
+    counting: Counting,
+    threads: usize,
+    parallel_frontier: usize,
+}
+
+/// The body of [`attract_impl`] on words of type `W` (`ws`'s own words are not used).
+fn run<W: Word>(
+    args: &Args<'_>,
+    count: &mut [W],
+    ws: &mut Workspace,
+    set: &mut StateSet,
+    mut layer: Option<&mut Vec<u32>>,
+) -> u32 {
+    let Args {
+        game,
+        player,
+        target,
+        domain,
+        counting,
+        threads,
+        parallel_frontier,
+    } = *args;
+    let n = game.num_states();
+    let g = &game.graph.graph;
+    *set = StateSet::new(n);
     if let Some(l) = layer.as_deref_mut() {
         l.clear();
         l.resize(n, u32::MAX);
@@ -341,8 +468,7 @@ pub fn attract_impl(
     let init_threads = if n < 1 << 16 { 1 } else { threads.max(1) };
     let chunk = n.div_ceil(init_threads).max(1);
     let parts: Vec<(Vec<u32>, Vec<u32>)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = ws
-            .count
+        let handles: Vec<_> = count
             .chunks_mut(chunk)
             .enumerate()
             .map(|(t, words)| {
@@ -351,24 +477,24 @@ pub fn attract_impl(
                     let lo = t * chunk;
                     for (k, w) in words.iter_mut().enumerate() {
                         let q = (lo + k) as u32;
-                        let w = w.get_mut();
                         if !domain.contains(q as usize) {
-                            *w = OUT;
+                            w.set(W::OUT);
                         } else if target.contains(q as usize) {
-                            *w = DONE;
+                            w.set(W::DONE);
                             targets.push(q);
                         } else if game.owner(q) == player {
-                            *w = PLAYER;
+                            w.set(W::PLAYER);
                         } else {
-                            *w = match counting {
-                                Counting::Lazy if g.degree(q) > 0 => UNSEEN,
+                            let c = match counting {
+                                Counting::Lazy if g.degree(q) > 0 => W::UNSEEN,
                                 Counting::Lazy => 0,
                                 Counting::Degree => g.degree(q) as u32,
                                 Counting::Eager => successors_in(game, domain, q),
                                 // A counter of the previous call (at least 1) or UNSEEN.
-                                Counting::Kept => *w,
+                                Counting::Kept => w.get(),
                             };
-                            if *w == 0 {
+                            w.set(c);
+                            if c == 0 {
                                 vacuous.push(q);
                             }
                         }
@@ -398,13 +524,13 @@ pub fn attract_impl(
         ws.next.clear();
         if round == 0 {
             for &q in &ws.vacuous {
-                *ws.count[q as usize].get_mut() = DONE;
+                count[q as usize].set(W::DONE);
                 ws.next.push(q);
             }
         }
         if threads > 1 && ws.frontier.len() >= parallel_frontier.max(1) {
             let size = ws.frontier.len().div_ceil(threads);
-            let count = &ws.count;
+            let count = &*count;
             let claimed: Vec<Vec<u32>> = std::thread::scope(|scope| {
                 let handles: Vec<_> = ws
                     .frontier
@@ -434,12 +560,10 @@ pub fn attract_impl(
                 ws.next.extend(mine);
             }
         } else {
-            let (count, next) = (&mut ws.count, &mut ws.next);
+            let next = &mut ws.next;
             for &q in &ws.frontier {
                 game.rev.for_each_pred(q, |p| {
-                    if visit(count[p as usize].get_mut(), || {
-                        successors_in(game, domain, p)
-                    }) {
+                    if visit(&mut count[p as usize], || successors_in(game, domain, p)) {
                         next.push(p);
                     }
                 });
@@ -478,5 +602,133 @@ pub fn attractor(game: &Game, player: Player, target: &StateSet, domain: &StateS
         set,
         layer,
         num_layers,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Both word widths against a naive layer-by-layer attractor on seeded random games, some
+    //! with states of degree 300 (which select the `u32` words).
+    use super::*;
+    use crate::game::{Sensors, TurnGraph};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_game(rng: &mut ChaCha8Rng, n: usize, hubs: bool) -> Game {
+        let owner: Vec<Player> = (0..n)
+            .map(|_| {
+                if rng.random_bool(0.5) {
+                    Player::System
+                } else {
+                    Player::Environment
+                }
+            })
+            .collect();
+        let (mut src, mut act, mut dst) = (vec![], vec![], vec![]);
+        for q in 0..n as u32 {
+            let deg = if hubs && q % 7 == 0 { 300 } else { 4 };
+            for a in 0..deg {
+                if deg == 300 || rng.random_bool(0.5) {
+                    src.push(q);
+                    act.push(a);
+                    dst.push(rng.random_range(0..n as u32));
+                }
+            }
+        }
+        let obs = owner.iter().map(|&p| p as u32).collect();
+        let names = |p: &str| (0..300).map(|i| format!("{p}{i}")).collect();
+        let tg =
+            TurnGraph::new(owner, obs, &[0], &src, &act, &dst, names("a"), names("e")).unwrap();
+        Game::new(tg, StateSet::new(n), Sensors::none(n)).unwrap()
+    }
+
+    /// X₀ = T ∩ D, X_{i+1} = X_i ∪ the states of D \ X_i that the definition adds.
+    fn naive(g: &Game, player: Player, t: &StateSet, d: &StateSet) -> (StateSet, Vec<u32>, u32) {
+        let n = g.num_states();
+        let mut layer = vec![u32::MAX; n];
+        let mut set = StateSet::new(n);
+        for q in t.iter() {
+            if d.contains(q as usize) {
+                set.insert(q as usize);
+                layer[q as usize] = 0;
+            }
+        }
+        let mut i = 0;
+        loop {
+            let add: Vec<u32> = (0..n as u32)
+                .filter(|&q| d.contains(q as usize) && !set.contains(q as usize))
+                .filter(|&q| {
+                    let mut inside = g
+                        .graph
+                        .graph
+                        .out(q)
+                        .map(|(_, _, s)| s)
+                        .filter(|&s| d.contains(s as usize));
+                    if g.owner(q) == player {
+                        inside.any(|s| layer[s as usize] <= i)
+                    } else {
+                        inside.all(|s| layer[s as usize] <= i)
+                    }
+                })
+                .collect();
+            if add.is_empty() {
+                break;
+            }
+            i += 1;
+            for q in add {
+                set.insert(q as usize);
+                layer[q as usize] = i;
+            }
+        }
+        let k = layer
+            .iter()
+            .filter(|&&l| l != u32::MAX)
+            .max()
+            .map_or(0, |&l| l + 1);
+        (set, layer, k)
+    }
+
+    #[test]
+    fn byte_and_word_counters_match_a_naive_attractor() {
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        for round in 0..40 {
+            let hubs = round % 2 == 1;
+            let g = random_game(&mut rng, 1 + round * 10, hubs);
+            let n = g.num_states();
+            let bits = |p: f64, rng: &mut ChaCha8Rng| {
+                StateSet::from_bools(&(0..n).map(|_| rng.random_bool(p)).collect::<Vec<_>>())
+            };
+            let t = bits(0.1, &mut rng);
+            let d = if round % 3 == 0 {
+                StateSet::full(n)
+            } else {
+                bits(0.8, &mut rng)
+            };
+            for player in [Player::System, Player::Environment] {
+                let expect = naive(&g, player, &t, &d);
+                for (threads, frontier) in [(1, usize::MAX), (2, 1)] {
+                    let mut ws = Workspace::default();
+                    let (mut set, mut layer) = (StateSet::new(0), vec![]);
+                    let k = attract_with(
+                        &g,
+                        player,
+                        &t,
+                        &d,
+                        &mut ws,
+                        &mut set,
+                        Some(&mut layer),
+                        false,
+                        threads,
+                        frontier,
+                    );
+                    assert_eq!(ws.small.is_empty(), hubs && n > 0);
+                    assert_eq!(
+                        (&set, &layer, k),
+                        (&expect.0, &expect.1, expect.2),
+                        "{round}"
+                    );
+                }
+            }
+        }
     }
 }
