@@ -102,6 +102,56 @@ fn par_map<T: Send + Copy>(input: &[u32], fill: T, f: impl Fn(u32) -> T + Sync) 
     out
 }
 
+/// δ(h, L(s')) for the automaton state h and the arena state s' entered: from a table over
+/// the letter classes of the arena (one byte per arena state, so the random reads of a pass
+/// over the product's edges touch a quarter of the memory of the letters), or from the
+/// letters past 256 classes.
+enum Step<'a> {
+    Classes {
+        class: &'a [u8],
+        num_classes: usize,
+        fwd: Vec<u32>,
+    },
+    Letters {
+        dba: &'a Dba,
+        letter: &'a [u32],
+    },
+}
+
+impl<'a> Step<'a> {
+    fn new(dba: &'a Dba, letter: &'a [u32], classes: Option<&'a (Vec<u8>, Vec<u32>)>) -> Self {
+        match classes {
+            Some((class, reps)) => {
+                let nc = reps.len();
+                let mut fwd = vec![0u32; dba.num_states() * nc];
+                for h in 0..dba.num_states() {
+                    for (c, &l) in reps.iter().enumerate() {
+                        fwd[h * nc + c] = dba.step(h as u32, l);
+                    }
+                }
+                Step::Classes {
+                    class,
+                    num_classes: nc,
+                    fwd,
+                }
+            }
+            None => Step::Letters { dba, letter },
+        }
+    }
+
+    #[inline]
+    fn next(&self, h: u32, s2: u32) -> u32 {
+        match self {
+            Step::Classes {
+                class,
+                num_classes,
+                fwd,
+            } => fwd[h as usize * num_classes + class[s2 as usize] as usize],
+            Step::Letters { dba, letter } => dba.step(h, letter[s2 as usize]),
+        }
+    }
+}
+
 /// Pass 1: the pairs reachable from `initial`, as a bitset, with their number and the
 /// number of product edges. Level-synchronous breadth-first search, each level split over
 /// the available cores; the bitset is updated with atomic `fetch_or`, so a pair is claimed
@@ -111,7 +161,7 @@ fn reachable_pairs(
     g: &TurnGraph,
     dba: &Dba,
     sink: &[bool],
-    letter: &[u32],
+    step: &Step<'_>,
     words: usize,
     initial: &[u64],
     limit: u64,
@@ -142,7 +192,7 @@ fn reachable_pairs(
             }
             for e in g.graph.edges(s) {
                 let s2 = g.graph.dst(e);
-                let p2 = s2 as u64 * nh + dba.step(h, letter[s2 as usize]) as u64;
+                let p2 = s2 as u64 * nh + step.next(h, s2) as u64;
                 edges += 1;
                 if claim(p2) {
                     next.push(p2);
@@ -230,14 +280,11 @@ pub fn product_with(
         let h = dba.step(dba.initial, letter[s0 as usize]);
         initial_pairs.push(s0 as u64 * nh as u64 + h as u64);
     }
+    let classes = crate::game::implicit::letter_classes(&letter);
+    let step = Step::new(dba, &letter, classes.as_ref());
     let (seen, count, num_edges) =
-        reachable_pairs(g, dba, &sink, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
-    let classes = if mode.implicit(num_edges, nh) {
-        crate::game::implicit::letter_classes(&letter)
-    } else {
-        None
-    };
-    let implicit = classes.is_some();
+        reachable_pairs(g, dba, &sink, &step, words, &initial_pairs, limit).ok_or_else(over)?;
+    let implicit = classes.is_some() && mode.implicit(num_edges, nh);
     if let Some(limit) = max_bytes {
         let need = if implicit {
             estimated_bytes_implicit(count, num_edges, num_pairs as u64)
@@ -293,7 +340,9 @@ pub fn product_with(
     }
     let m = off as usize;
     let arena_state = Arc::new(arena_state);
-    let csr = if let Some(classes) = classes {
+    let csr = if implicit {
+        drop(step);
+        let classes = classes.unwrap_or_default();
         let ranked: Vec<RankWord> = seen
             .iter()
             .zip(&base)
@@ -315,7 +364,7 @@ pub fn product_with(
         rows(
             g,
             dba,
-            &letter,
+            &step,
             &sink,
             &arena_state,
             &dba_state,
@@ -374,7 +423,7 @@ pub fn product_with(
 fn rows(
     g: &TurnGraph,
     dba: &Dba,
-    letter: &[u32],
+    step: &Step<'_>,
     sink: &[bool],
     arena_state: &[u32],
     dba_state: &[u32],
@@ -403,8 +452,7 @@ fn rows(
             let (dst_chunk, dr) = std::mem::take(&mut dst_rest).split_at_mut(len);
             act_rest = ar;
             dst_rest = dr;
-            let (arena_state, dba_state, letter, id_of, sink) =
-                (&arena_state, &dba_state, &letter, &id_of, &sink);
+            let (arena_state, dba_state, id_of, sink) = (&arena_state, &dba_state, &id_of, &sink);
             scope.spawn(move || {
                 let mut k = 0;
                 for id in a..b {
@@ -414,7 +462,7 @@ fn rows(
                     }
                     for e in g.graph.edges(s) {
                         let s2 = g.graph.dst(e);
-                        let h2 = dba.step(h, letter[s2 as usize]);
+                        let h2 = step.next(h, s2);
                         act_chunk[k] = g.graph.action(e);
                         dst_chunk[k] = id_of(s2 as u64 * nh as u64 + h2 as u64);
                         k += 1;
@@ -531,6 +579,11 @@ mod tests {
                 }
                 assert_eq!(gi.successor(q, 99), None);
                 assert_eq!(ex.rev.preds_of(q), im.rev.preds_of(q), "round {round}: {q}");
+            }
+            // Edges by id in a random order too (the implicit graph remembers the last row).
+            for _ in 0..gi.num_edges().min(200) {
+                let e = rng.random_range(0..gi.num_edges());
+                assert_eq!((ge.action(e), ge.dst(e)), (gi.action(e), gi.dst(e)));
             }
             assert_eq!(ge.actions(), gi.actions());
             assert_eq!(ge.targets(), gi.targets());
