@@ -175,19 +175,24 @@ fn winning(game: &Game) -> Winning {
     let mut num_layers;
     loop {
         iterations += 1;
+        // T = F ∩ CPre₁(Z) ∩ Z. Z is closed (see the module docs), so a system state of Z has
+        // a move into Z unless it has none at all (only before the first environment
+        // attractor, when Z is every state), and an environment state has all its moves in
+        // Z: T is F ∩ Z without the system's dead ends, and no row is read.
         let mut t = StateSet::new(n);
         for q in game.accepting.iter() {
-            if !z.contains(q as usize) {
-                continue;
-            }
-            let ok = match game.owner(q) {
-                Player::System => g.out(q).any(|(_, _, d)| z.contains(d as usize)),
-                Player::Environment => g.out(q).all(|(_, _, d)| z.contains(d as usize)),
-            };
-            if ok {
+            if z.contains(q as usize) && (game.owner(q) == Player::Environment || g.degree(q) > 0) {
                 t.insert(q as usize);
             }
         }
+        debug_assert!(game.accepting.iter().all(|q| {
+            let ok = z.contains(q as usize)
+                && match game.owner(q) {
+                    Player::System => g.out(q).any(|(_, _, d)| z.contains(d as usize)),
+                    Player::Environment => g.out(q).all(|(_, _, d)| z.contains(d as usize)),
+                };
+            ok == t.contains(q as usize)
+        }));
         // Z traps the environment (its states in Z have every move in Z), so the system's
         // attractor counts an environment state's moves by its degree.
         num_layers = attract_trap(
