@@ -31,7 +31,6 @@ def measure(case: str, mode: str) -> dict[str, Any]:
     os.environ["SENSYNTH_PRODUCT"] = mode
     sys.path.insert(0, str(ROOT))
     import run
-
     import sensynth as ss
     from sensynth.game import product
 
@@ -86,8 +85,10 @@ def main() -> int:
                 b = best.get((case, mode))
                 if b is None or r["product_s"] + r["solve_s"] < b["product_s"] + b["solve_s"]:
                     best[(case, mode)] = r
-    print("| case | edges | stored: product + solve (s) | RSS (MB) "
-          "| implicit: product + solve (s) | RSS (MB) | time implicit/stored |")
+    print(
+        "| case | edges | stored: product + solve (s) | RSS (MB) "
+        "| implicit: product + solve (s) | RSS (MB) | time implicit/stored |"
+    )
     print("|---|---:|---|---:|---|---:|---:|")
     for case in args.cases:
         e, i = best[(case, "explicit")], best[(case, "implicit")]

@@ -50,7 +50,8 @@ pub fn estimated_bytes_implicit(n: u64, m: u64, pairs: u64) -> u64 {
 /// How the product stores its edges.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum ProductMode {
-    /// Explicit below [`IMPLICIT_MIN_EDGES`] edges, implicit from there on (when the
+    /// Explicit below [`IMPLICIT_MIN_EDGES`] edges, implicit from there on, and implicit
+    /// below it too when the explicit product would not fit the memory budget (when the
     /// automaton has at most 256 states). Overridden by the environment variable
     /// `SENSYNTH_PRODUCT` = `explicit` | `implicit` | `auto` (for tests and benchmarks).
     Auto,
@@ -62,14 +63,17 @@ pub enum ProductMode {
     Implicit,
 }
 
-/// Products with fewer edges than this are explicit under [`ProductMode::Auto`]: below it
-/// the explicit arrays are cheap to build and a solve on them is faster (measured in
-/// docs/scale.md).
+/// Products with fewer edges than this are explicit under [`ProductMode::Auto`] (if they fit
+/// the memory budget). Measured side by side from 2M to 147M edges (docs/scale.md), build
+/// plus solve takes 0.85–1.1× the explicit time on the implicit product at every size, and
+/// a third to a half of the memory; below this the explicit product's memory is small (under
+/// 300 MB) and its solve on losing layouts, the implicit product's worst case, a little faster.
 pub const IMPLICIT_MIN_EDGES: u64 = 1 << 24;
 
 impl ProductMode {
-    /// The mode for a product of `num_edges` edges over an automaton of `nh` states.
-    fn implicit(self, num_edges: u64, nh: usize) -> bool {
+    /// The mode for a product of `num_edges` edges over an automaton of `nh` states;
+    /// `fits` says whether the explicit product fits the memory budget.
+    fn implicit(self, num_edges: u64, nh: usize, fits: bool) -> bool {
         let mode = match (self, std::env::var("SENSYNTH_PRODUCT").as_deref()) {
             (ProductMode::Auto, Ok("explicit")) => ProductMode::Explicit,
             (ProductMode::Auto, Ok("implicit")) => ProductMode::Implicit,
@@ -79,7 +83,7 @@ impl ProductMode {
             && match mode {
                 ProductMode::Explicit => false,
                 ProductMode::Implicit => true,
-                ProductMode::Auto => num_edges >= IMPLICIT_MIN_EDGES,
+                ProductMode::Auto => num_edges >= IMPLICIT_MIN_EDGES || !fits,
             }
     }
 }
@@ -235,8 +239,10 @@ fn reachable_pairs(
 }
 
 /// Build the reachable product of `arena` and `dba`. `max_states` bounds the number of
-/// product states and `max_bytes` the memory of the result ([`estimated_bytes`]): past
-/// either, [`Error::BudgetExceeded`] and nothing is allocated for the game.
+/// product states and `max_bytes` the memory of the result ([`estimated_bytes`], or
+/// [`estimated_bytes_implicit`] for an implicit product, which [`ProductMode::Auto`] picks
+/// when the explicit one would not fit): past either, [`Error::BudgetExceeded`] or
+/// [`Error::MemoryBudget`], and nothing is allocated for the game.
 ///
 /// Four passes over the pair space S × H, in which pair (s, h) has index s·|H| + h:
 /// (1) breadth-first reachability from the initial pairs into a bitset (|S|·|H| bits);
@@ -284,7 +290,8 @@ pub fn product_with(
     let step = Step::new(dba, &letter, classes.as_ref());
     let (seen, count, num_edges) =
         reachable_pairs(g, dba, &sink, &step, words, &initial_pairs, limit).ok_or_else(over)?;
-    let implicit = classes.is_some() && mode.implicit(num_edges, nh);
+    let fits = max_bytes.is_none_or(|limit| estimated_bytes(count, num_edges) <= limit);
+    let implicit = classes.is_some() && mode.implicit(num_edges, nh, fits);
     if let Some(limit) = max_bytes {
         let need = if implicit {
             estimated_bytes_implicit(count, num_edges, num_pairs as u64)
@@ -607,6 +614,31 @@ mod tests {
                 assert_eq!(back.win, si.win);
             }
         }
+    }
+
+    #[test]
+    fn auto_mode_goes_implicit_when_the_explicit_product_would_not_fit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let arena = random_arena(&mut rng, 2000, 2);
+        let dba = random_dba(&mut rng, 2);
+        let ex = product_with(&arena, &dba, None, None, ProductMode::Explicit).unwrap();
+        let (n, m) = (ex.num_states() as u64, ex.graph.graph.num_edges() as u64);
+        let pairs = (arena.num_states() * dba.num_states()) as u64;
+        let (stored, implicit) = (estimated_bytes(n, m), estimated_bytes_implicit(n, m, pairs));
+        assert!(implicit < stored);
+        let small = Some(stored - 1);
+        let auto = product(&arena, &dba, None, small).unwrap();
+        assert!(auto.graph.graph.is_implicit());
+        assert_eq!(auto.fingerprint(), ex.fingerprint());
+        assert!(!product(&arena, &dba, None, Some(stored))
+            .unwrap()
+            .graph
+            .graph
+            .is_implicit());
+        let err = product_with(&arena, &dba, None, small, ProductMode::Explicit).unwrap_err();
+        assert!(matches!(err, Error::MemoryBudget { .. }), "{err}");
+        let err = product(&arena, &dba, None, Some(implicit - 1)).unwrap_err();
+        assert!(matches!(err, Error::MemoryBudget { .. }), "{err}");
     }
 
     #[test]
