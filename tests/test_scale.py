@@ -137,3 +137,32 @@ def test_the_baseline_report_parses():
     assert {"wumpus7", "wumpus64", "random1e7"} <= set(rows)
     assert all(r["build"] > 0 and r["solve"] > 0 and r["rss"] > 0 for r in rows.values())
     assert bench.baseline_rows(ROOT / "no-such-report.md") == {}
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_implicit_random_products_match_the_reference_solver(monkeypatch, seed):
+    """Win₁ and the rank layers of implicit products (several Büchi rounds, doomed states)
+    against the naive fixed point of tests/reference.py: the solver's kept environment
+    counters, byte words and sorted frontiers checked independently of the stored product."""
+    from reference import RefGame, buchi_win, ranks
+
+    rng = np.random.default_rng(100 + seed)
+    arena = random_arena(rng, int(rng.integers(5, 200)))
+    task = ["GF a & G !b", "GF a & GF b", "G(a -> F b) & GF !a", "GF(a & X b) & G(b -> X !b)"][
+        seed % 4
+    ]
+    game = build(monkeypatch, "implicit", lambda: ss.product(arena, task))
+    sol = ss.solve(game)
+    assert sol.core.implicit_product
+    src, act, dst = game.edges()
+    n = game.num_states
+    succ: list[dict[str, int]] = [{} for _ in range(n + 1)]
+    for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist()):
+        succ[s][str(a)] = d
+    for q in np.flatnonzero(game.doomed).tolist():
+        succ[q]["lost"] = n  # a doomed state is lost whoever owns it
+    rg = RefGame(game.owner.tolist() + [1], succ, set(np.flatnonzero(game.accepting).tolist()), [0])
+    win = buchi_win(rg) - {n}
+    assert win == set(np.flatnonzero(sol.win).tolist())
+    layer = ranks(rg, win)
+    assert {q: int(sol.rank[q]) for q in win} == layer
