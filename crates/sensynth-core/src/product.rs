@@ -64,13 +64,11 @@ pub enum ProductMode {
 }
 
 /// Products with fewer edges than this are explicit under [`ProductMode::Auto`] (if they fit
-/// the memory budget). Measured side by side from 2M to 147M edges (docs/scale.md), product
-/// plus solve takes 0.84–1.18× the explicit time on the implicit product, and half the
-/// memory or less: the choice is about memory. Below 2²⁶ edges an explicit product takes
-/// under about 1 GiB and is as fast or faster (1.10–1.13× on the implicit one below 2²⁴,
-/// 0.96–1.06× at 31–36M edges); past it, the implicit product is what keeps the 64×64 and
-/// 128×128 cases within their memory targets.
-pub const IMPLICIT_MIN_EDGES: u64 = 1 << 26;
+/// the memory budget). Measured side by side from 2M to 147M edges (docs/scale.md), build
+/// plus solve takes 0.85–1.1× the explicit time on the implicit product at every size, and
+/// a third to a half of the memory; below this the explicit product's memory is small (under
+/// 300 MB) and its solve on losing layouts, the implicit product's worst case, a little faster.
+pub const IMPLICIT_MIN_EDGES: u64 = 1 << 24;
 
 impl ProductMode {
     /// The mode for a product of `num_edges` edges over an automaton of `nh` states;
