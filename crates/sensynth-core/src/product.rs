@@ -64,10 +64,10 @@ pub enum ProductMode {
 }
 
 /// Products with fewer edges than this are explicit under [`ProductMode::Auto`] (if they fit
-/// the memory budget). Measured side by side from 2M to 147M edges (docs/scale.md), build
-/// plus solve takes 0.85–1.1× the explicit time on the implicit product at every size, and
-/// a third to a half of the memory; below this the explicit product's memory is small (under
-/// 300 MB) and its solve on losing layouts, the implicit product's worst case, a little faster.
+/// the memory budget). Measured side by side from 2M to 147M edges (docs/scale.md), product
+/// plus solve takes 0.84–1.18× the explicit time on the implicit product, and half the
+/// memory or less; below this the explicit product's memory is small (under 300 MB) and it
+/// is 10–13% faster. 2²⁶ was tried and reverted (docs/scale.md).
 pub const IMPLICIT_MIN_EDGES: u64 = 1 << 24;
 
 impl ProductMode {
