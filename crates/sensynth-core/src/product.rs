@@ -50,7 +50,8 @@ pub fn estimated_bytes_implicit(n: u64, m: u64, pairs: u64) -> u64 {
 /// How the product stores its edges.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum ProductMode {
-    /// Explicit below [`IMPLICIT_MIN_EDGES`] edges, implicit from there on (when the
+    /// Explicit below [`IMPLICIT_MIN_EDGES`] edges, implicit from there on, and implicit
+    /// below it too when the explicit product would not fit the memory budget (when the
     /// automaton has at most 256 states). Overridden by the environment variable
     /// `SENSYNTH_PRODUCT` = `explicit` | `implicit` | `auto` (for tests and benchmarks).
     Auto,
@@ -62,14 +63,17 @@ pub enum ProductMode {
     Implicit,
 }
 
-/// Products with fewer edges than this are explicit under [`ProductMode::Auto`]: below it
-/// the explicit arrays are cheap to build and a solve on them is faster (measured in
-/// docs/scale.md).
+/// Products with fewer edges than this are explicit under [`ProductMode::Auto`] (if they fit
+/// the memory budget). Measured side by side from 2M to 147M edges (docs/scale.md), product
+/// plus solve takes 0.84–1.18× the explicit time on the implicit product, and half the
+/// memory or less; below this the explicit product's memory is small (under 300 MB) and it
+/// is 10–13% faster. 2²⁶ was tried and reverted (docs/scale.md).
 pub const IMPLICIT_MIN_EDGES: u64 = 1 << 24;
 
 impl ProductMode {
-    /// The mode for a product of `num_edges` edges over an automaton of `nh` states.
-    fn implicit(self, num_edges: u64, nh: usize) -> bool {
+    /// The mode for a product of `num_edges` edges over an automaton of `nh` states;
+    /// `fits` says whether the explicit product fits the memory budget.
+    fn implicit(self, num_edges: u64, nh: usize, fits: bool) -> bool {
         let mode = match (self, std::env::var("SENSYNTH_PRODUCT").as_deref()) {
             (ProductMode::Auto, Ok("explicit")) => ProductMode::Explicit,
             (ProductMode::Auto, Ok("implicit")) => ProductMode::Implicit,
@@ -79,7 +83,7 @@ impl ProductMode {
             && match mode {
                 ProductMode::Explicit => false,
                 ProductMode::Implicit => true,
-                ProductMode::Auto => num_edges >= IMPLICIT_MIN_EDGES,
+                ProductMode::Auto => num_edges >= IMPLICIT_MIN_EDGES || !fits,
             }
     }
 }
@@ -102,6 +106,79 @@ fn par_map<T: Send + Copy>(input: &[u32], fill: T, f: impl Fn(u32) -> T + Sync) 
     out
 }
 
+/// δ(h, L(s')) for the automaton state h and the arena state s' entered: from a table over
+/// the letter classes of the arena (one byte per arena state, so the random reads of a pass
+/// over the product's edges touch a quarter of the memory of the letters), or from the
+/// letters past 256 classes.
+enum Step<'a> {
+    Classes {
+        class: &'a [u8],
+        num_classes: usize,
+        fwd: Vec<u32>,
+    },
+    Letters {
+        dba: &'a Dba,
+        letter: &'a [u32],
+    },
+}
+
+impl<'a> Step<'a> {
+    fn new(dba: &'a Dba, letter: &'a [u32], classes: Option<&'a (Vec<u8>, Vec<u32>)>) -> Self {
+        match classes {
+            Some((class, reps)) => {
+                let nc = reps.len();
+                let mut fwd = vec![0u32; dba.num_states() * nc];
+                for h in 0..dba.num_states() {
+                    for (c, &l) in reps.iter().enumerate() {
+                        fwd[h * nc + c] = dba.step(h as u32, l);
+                    }
+                }
+                Step::Classes {
+                    class,
+                    num_classes: nc,
+                    fwd,
+                }
+            }
+            None => Step::Letters { dba, letter },
+        }
+    }
+
+    #[inline]
+    fn next(&self, h: u32, s2: u32) -> u32 {
+        match self {
+            Step::Classes {
+                class,
+                num_classes,
+                fwd,
+            } => fwd[h as usize * num_classes + class[s2 as usize] as usize],
+            Step::Letters { dba, letter } => dba.step(h, letter[s2 as usize]),
+        }
+    }
+}
+
+/// The union of sorted, pairwise disjoint lists, sorted (pairwise merges).
+fn merge_sorted(mut lists: Vec<Vec<u64>>) -> Vec<u64> {
+    while lists.len() > 1 {
+        let b = lists.pop().unwrap_or_default();
+        let a = lists.pop().unwrap_or_default();
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() && j < b.len() {
+            if a[i] < b[j] {
+                out.push(a[i]);
+                i += 1;
+            } else {
+                out.push(b[j]);
+                j += 1;
+            }
+        }
+        out.extend_from_slice(&a[i..]);
+        out.extend_from_slice(&b[j..]);
+        lists.push(out);
+    }
+    lists.pop().unwrap_or_default()
+}
+
 /// Pass 1: the pairs reachable from `initial`, as a bitset, with their number and the
 /// number of product edges. Level-synchronous breadth-first search, each level split over
 /// the available cores; the bitset is updated with atomic `fetch_or`, so a pair is claimed
@@ -111,7 +188,7 @@ fn reachable_pairs(
     g: &TurnGraph,
     dba: &Dba,
     sink: &[bool],
-    letter: &[u32],
+    step: &Step<'_>,
     words: usize,
     initial: &[u64],
     limit: u64,
@@ -142,13 +219,14 @@ fn reachable_pairs(
             }
             for e in g.graph.edges(s) {
                 let s2 = g.graph.dst(e);
-                let p2 = s2 as u64 * nh + dba.step(h, letter[s2 as usize]) as u64;
+                let p2 = s2 as u64 * nh + step.next(h, s2) as u64;
                 edges += 1;
                 if claim(p2) {
                     next.push(p2);
                 }
             }
         }
+        next.sort_unstable();
         (next, edges)
     };
     while !frontier.is_empty() {
@@ -167,11 +245,11 @@ fn reachable_pairs(
                     .collect()
             })
         };
-        frontier = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-        for (next, edges) in parts {
-            num_edges += edges;
-            frontier.extend(next);
-        }
+        num_edges += parts.iter().map(|p| p.1).sum::<u64>();
+        // Each level in pair order (each thread sorts its claims, then the lists are merged):
+        // the next level then reads the arena's rows and the bitset in increasing order,
+        // about a third less time than in claim order.
+        frontier = merge_sorted(parts.into_iter().map(|p| p.0).collect());
         count += frontier.len() as u64;
         if count > limit {
             return None;
@@ -185,8 +263,10 @@ fn reachable_pairs(
 }
 
 /// Build the reachable product of `arena` and `dba`. `max_states` bounds the number of
-/// product states and `max_bytes` the memory of the result ([`estimated_bytes`]): past
-/// either, [`Error::BudgetExceeded`] and nothing is allocated for the game.
+/// product states and `max_bytes` the memory of the result ([`estimated_bytes`], or
+/// [`estimated_bytes_implicit`] for an implicit product, which [`ProductMode::Auto`] picks
+/// when the explicit one would not fit): past either, [`Error::BudgetExceeded`] or
+/// [`Error::MemoryBudget`], and nothing is allocated for the game.
 ///
 /// Four passes over the pair space S × H, in which pair (s, h) has index s·|H| + h:
 /// (1) breadth-first reachability from the initial pairs into a bitset (|S|·|H| bits);
@@ -230,14 +310,12 @@ pub fn product_with(
         let h = dba.step(dba.initial, letter[s0 as usize]);
         initial_pairs.push(s0 as u64 * nh as u64 + h as u64);
     }
+    let classes = crate::game::implicit::letter_classes(&letter);
+    let step = Step::new(dba, &letter, classes.as_ref());
     let (seen, count, num_edges) =
-        reachable_pairs(g, dba, &sink, &letter, words, &initial_pairs, limit).ok_or_else(over)?;
-    let classes = if mode.implicit(num_edges, nh) {
-        crate::game::implicit::letter_classes(&letter)
-    } else {
-        None
-    };
-    let implicit = classes.is_some();
+        reachable_pairs(g, dba, &sink, &step, words, &initial_pairs, limit).ok_or_else(over)?;
+    let fits = max_bytes.is_none_or(|limit| estimated_bytes(count, num_edges) <= limit);
+    let implicit = classes.is_some() && mode.implicit(num_edges, nh, fits);
     if let Some(limit) = max_bytes {
         let need = if implicit {
             estimated_bytes_implicit(count, num_edges, num_pairs as u64)
@@ -293,7 +371,9 @@ pub fn product_with(
     }
     let m = off as usize;
     let arena_state = Arc::new(arena_state);
-    let csr = if let Some(classes) = classes {
+    let csr = if implicit {
+        drop(step);
+        let classes = classes.unwrap_or_default();
         let ranked: Vec<RankWord> = seen
             .iter()
             .zip(&base)
@@ -315,7 +395,7 @@ pub fn product_with(
         rows(
             g,
             dba,
-            &letter,
+            &step,
             &sink,
             &arena_state,
             &dba_state,
@@ -374,7 +454,7 @@ pub fn product_with(
 fn rows(
     g: &TurnGraph,
     dba: &Dba,
-    letter: &[u32],
+    step: &Step<'_>,
     sink: &[bool],
     arena_state: &[u32],
     dba_state: &[u32],
@@ -403,8 +483,7 @@ fn rows(
             let (dst_chunk, dr) = std::mem::take(&mut dst_rest).split_at_mut(len);
             act_rest = ar;
             dst_rest = dr;
-            let (arena_state, dba_state, letter, id_of, sink) =
-                (&arena_state, &dba_state, &letter, &id_of, &sink);
+            let (arena_state, dba_state, id_of, sink) = (&arena_state, &dba_state, &id_of, &sink);
             scope.spawn(move || {
                 let mut k = 0;
                 for id in a..b {
@@ -414,7 +493,7 @@ fn rows(
                     }
                     for e in g.graph.edges(s) {
                         let s2 = g.graph.dst(e);
-                        let h2 = dba.step(h, letter[s2 as usize]);
+                        let h2 = step.next(h, s2);
                         act_chunk[k] = g.graph.action(e);
                         dst_chunk[k] = id_of(s2 as u64 * nh as u64 + h2 as u64);
                         k += 1;
@@ -532,6 +611,11 @@ mod tests {
                 assert_eq!(gi.successor(q, 99), None);
                 assert_eq!(ex.rev.preds_of(q), im.rev.preds_of(q), "round {round}: {q}");
             }
+            // Edges by id in a random order too (the implicit graph remembers the last row).
+            for _ in 0..gi.num_edges().min(200) {
+                let e = rng.random_range(0..gi.num_edges());
+                assert_eq!((ge.action(e), ge.dst(e)), (gi.action(e), gi.dst(e)));
+            }
             assert_eq!(ge.actions(), gi.actions());
             assert_eq!(ge.targets(), gi.targets());
             assert_eq!(ex.fingerprint(), im.fingerprint());
@@ -552,6 +636,121 @@ mod tests {
                 assert!(!back.game().graph.graph.is_implicit());
                 assert_eq!(back.game().fingerprint(), si.game().fingerprint());
                 assert_eq!(back.win, si.win);
+            }
+        }
+    }
+
+    #[test]
+    fn merged_lists_are_sorted() {
+        let mut rng = ChaCha8Rng::seed_from_u64(37);
+        for k in 0..6 {
+            let mut all: Vec<u64> = (0..rng.random_range(0..2000))
+                .map(|_| rng.random())
+                .collect();
+            all.sort_unstable();
+            all.dedup();
+            let mut lists = vec![Vec::new(); k.max(1)];
+            for &x in &all {
+                lists[rng.random_range(0..k.max(1))].push(x);
+            }
+            assert_eq!(merge_sorted(lists), all);
+        }
+        assert_eq!(merge_sorted(vec![]), Vec::<u64>::new());
+    }
+
+    #[test]
+    fn auto_mode_goes_implicit_when_the_explicit_product_would_not_fit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let arena = random_arena(&mut rng, 2000, 2);
+        let dba = random_dba(&mut rng, 2);
+        let ex = product_with(&arena, &dba, None, None, ProductMode::Explicit).unwrap();
+        let (n, m) = (ex.num_states() as u64, ex.graph.graph.num_edges() as u64);
+        let pairs = (arena.num_states() * dba.num_states()) as u64;
+        let (stored, implicit) = (estimated_bytes(n, m), estimated_bytes_implicit(n, m, pairs));
+        assert!(implicit < stored);
+        let small = Some(stored - 1);
+        let auto = product(&arena, &dba, None, small).unwrap();
+        assert!(auto.graph.graph.is_implicit());
+        assert_eq!(auto.fingerprint(), ex.fingerprint());
+        assert!(!product(&arena, &dba, None, Some(stored))
+            .unwrap()
+            .graph
+            .graph
+            .is_implicit());
+        let err = product_with(&arena, &dba, None, small, ProductMode::Explicit).unwrap_err();
+        assert!(matches!(err, Error::MemoryBudget { .. }), "{err}");
+        let err = product(&arena, &dba, None, Some(implicit - 1)).unwrap_err();
+        assert!(matches!(err, Error::MemoryBudget { .. }), "{err}");
+    }
+
+    #[test]
+    fn shrinking_attractors_keep_their_counters() {
+        // A sequence of attractors, each inside the previous domain minus the previous
+        // attractor, from the whole game: the kept counters must give what fresh attractors
+        // (counting every successor inside the domain first) give, for both players, both
+        // representations, one thread or several.
+        use crate::solve::attractor::{attract_with, Shrinking, Workspace};
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        for round in 0..60 {
+            let n = if round % 10 == 9 {
+                3000
+            } else {
+                1 + round % 50
+            };
+            let props = rng.random_range(0..3);
+            let arena = random_arena(&mut rng, n, props);
+            let dba = random_dba(&mut rng, props);
+            let mode = if round % 2 == 0 {
+                ProductMode::Explicit
+            } else {
+                ProductMode::Implicit
+            };
+            let g = product_with(&arena, &dba, None, None, mode).unwrap();
+            let n = g.num_states();
+            let player = if round % 4 < 2 {
+                Player::Environment
+            } else {
+                Player::System
+            };
+            let (threads, frontier) = if round % 3 == 0 {
+                (2, 1)
+            } else {
+                (1, usize::MAX)
+            };
+            let mut kept = Shrinking::new(player);
+            let mut d = StateSet::full(n);
+            for step in 0..4 {
+                let p = [0.02, 0.1, 0.3][rng.random_range(0..3)];
+                let mut t = StateSet::new(n);
+                for q in d.iter() {
+                    if rng.random_bool(p) {
+                        t.insert(q as usize);
+                    }
+                }
+                let (mut ws, mut fresh, mut fl) = (Workspace::default(), StateSet::new(0), vec![]);
+                let k1 = attract_with(
+                    &g,
+                    player,
+                    &t,
+                    &d,
+                    &mut ws,
+                    &mut fresh,
+                    Some(&mut fl),
+                    false,
+                    1,
+                    usize::MAX,
+                );
+                let (mut set, mut layer) = (StateSet::new(0), vec![]);
+                let k2 =
+                    kept.attract_with(&g, &t, &d, &mut set, Some(&mut layer), threads, frontier);
+                assert_eq!(
+                    (&fresh, &fl, k1),
+                    (&set, &layer, k2),
+                    "round {round} step {step}"
+                );
+                for q in set.iter() {
+                    d.remove(q as usize);
+                }
             }
         }
     }
