@@ -82,7 +82,8 @@ impl Belief {
                         out.push(d);
                     }
                 }
-                None => out.extend(g.edges(q).map(|e| g.dst(e))),
+                // Rows, not edge ids: an implicit product decodes a row at once.
+                None => out.extend(g.out(q).map(|(_, _, d)| d)),
             }
         }
         out.sort_unstable();
