@@ -657,6 +657,27 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
             "µs",
         ),
         (
+            "810-state beliefs (planner16-3w) mean decision ≤ 20 µs (paper mode)",
+            "planner16-3w",
+            lambda r: r["paper"]["mean_decision_us"],
+            20.0,
+            "µs",
+        ),
+        (
+            "810-state beliefs (planner16-3w) p99 decision ≤ 200 µs (paper mode)",
+            "planner16-3w",
+            lambda r: r["paper"]["p99_decision_us"],
+            200.0,
+            "µs",
+        ),
+        (
+            "810-state beliefs (planner16-3w) p99 decision ≤ 1 ms (rank mode)",
+            "planner16-3w",
+            lambda r: r["rank"]["p99_decision_us"] / 1000,
+            1.0,
+            "ms",
+        ),
+        (
             "7×7 planner call from Python < 10 µs (a few µs)",
             "planner7",
             lambda r: r["python_call_us"],
