@@ -445,11 +445,9 @@ pub fn export(controller: &mut Controller, max_nodes: u64) -> Result<ControllerM
 mod tests {
     use super::*;
     use crate::closed_loop::explore;
-    use crate::game::{Sensor, Sensors, TurnGraph};
     use crate::planner::{Decision, Planner};
     use crate::solve::solve_buchi;
-    use crate::StateSet;
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use std::collections::BTreeSet;
 
@@ -463,51 +461,7 @@ mod tests {
     /// A random game with two observations per player and up to three sensors (as
     /// `tests/engine.rs` builds them).
     fn random_observed_game(rng: &mut ChaCha8Rng, n: usize) -> Arc<Game> {
-        let owner: Vec<Player> = (0..n)
-            .map(|_| {
-                if rng.random_bool(0.5) {
-                    Player::System
-                } else {
-                    Player::Environment
-                }
-            })
-            .collect();
-        let acc: Vec<bool> = (0..n).map(|_| rng.random_bool(0.4)).collect();
-        let (mut src, mut act, mut dst) = (Vec::new(), Vec::new(), Vec::new());
-        for q in 0..n as u32 {
-            for a in 0..3u32 {
-                if rng.random_bool(0.6) {
-                    src.push(q);
-                    act.push(a);
-                    dst.push(rng.random_range(0..n as u32));
-                }
-            }
-        }
-        let obs: Vec<u32> = owner
-            .iter()
-            .map(|&o| 2 * rng.random_range(0..2u32) + o as u32)
-            .collect();
-        let sensors = Sensors {
-            sensors: (0..rng.random_range(0..4))
-                .map(|i| Sensor {
-                    name: format!("s{i}"),
-                    truth: StateSet::from_bools(
-                        &(0..n).map(|_| rng.random_bool(0.5)).collect::<Vec<_>>(),
-                    ),
-                    enabled: None,
-                })
-                .collect(),
-            ..Sensors::none(n)
-        };
-        let init: Vec<u32> = (0..n as u32)
-            .filter(|&q| owner[q as usize] == Player::System)
-            .take(3)
-            .collect();
-        let init = if init.is_empty() { vec![0] } else { init };
-        let names = |p: &str| (0..4).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
-        let tg =
-            TurnGraph::new(owner, obs, &init, &src, &act, &dst, names("a"), names("e")).unwrap();
-        Arc::new(Game::new(tg, StateSet::from_bools(&acc), sensors).unwrap())
+        crate::testing::random_observed_game(rng, n, 0.6, 0..4, 3)
     }
 
     /// The nodes are exactly the beliefs of the verified closed loop, and the skipped initial

@@ -26,6 +26,8 @@ pub mod sensor_design;
 pub mod sim;
 pub mod solve;
 pub mod stateset;
+#[cfg(test)]
+pub(crate) mod testing;
 
 pub use error::{Error, Result};
 pub use stateset::StateSet;

@@ -517,25 +517,8 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn random_arena(rng: &mut ChaCha8Rng, n: usize, props: usize) -> Arc<Arena> {
-        let owner: Vec<Player> = (0..n)
-            .map(|_| {
-                if rng.random_bool(0.5) {
-                    Player::System
-                } else {
-                    Player::Environment
-                }
-            })
-            .collect();
-        let (mut src, mut act, mut dst) = (vec![], vec![], vec![]);
-        for q in 0..n as u32 {
-            for a in 0..4 {
-                if rng.random_bool(0.6) {
-                    src.push(q);
-                    act.push(a);
-                    dst.push(rng.random_range(0..n as u32));
-                }
-            }
-        }
+        let owner = crate::testing::random_owners(rng, n);
+        let (src, act, dst) = crate::testing::random_edges(rng, n, 4, 0.6);
         let obs = owner.iter().map(|&p| p as u32).collect();
         let initial: Vec<u32> = (0..rng.random_range(1..4))
             .map(|_| rng.random_range(0..n as u32))

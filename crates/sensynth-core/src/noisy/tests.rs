@@ -4,12 +4,10 @@
 use super::*;
 use crate::belief::Belief;
 use crate::game::sensors::{ErrorModel, Likelihood};
-use crate::game::{Sensor, Sensors, TurnGraph};
 use crate::planner::Planner;
 use crate::progress::ProgressMode;
 use crate::sim::{simulate, SimOptions, Trace, UniformEnvironment};
 use crate::solve::solve_buchi;
-use crate::StateSet;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -20,52 +18,9 @@ const MODES: [ProgressMode; 4] = [
     ProgressMode::Fixed,
 ];
 
-/// A random game with two observations per player and up to four sensors.
+/// A random game with two observations per player and one to four sensors.
 fn random_game(rng: &mut ChaCha8Rng, n: usize) -> Arc<Game> {
-    let owner: Vec<Player> = (0..n)
-        .map(|_| {
-            if rng.random_bool(0.5) {
-                Player::System
-            } else {
-                Player::Environment
-            }
-        })
-        .collect();
-    let acc: Vec<bool> = (0..n).map(|_| rng.random_bool(0.4)).collect();
-    let (mut src, mut act, mut dst) = (Vec::new(), Vec::new(), Vec::new());
-    for q in 0..n as u32 {
-        for a in 0..3u32 {
-            if rng.random_bool(0.7) {
-                src.push(q);
-                act.push(a);
-                dst.push(rng.random_range(0..n as u32));
-            }
-        }
-    }
-    let obs: Vec<u32> = owner
-        .iter()
-        .map(|&o| 2 * rng.random_range(0..2u32) + o as u32)
-        .collect();
-    let sensors = Sensors {
-        sensors: (0..rng.random_range(1..5))
-            .map(|i| Sensor {
-                name: format!("s{i}"),
-                truth: StateSet::from_bools(
-                    &(0..n).map(|_| rng.random_bool(0.5)).collect::<Vec<_>>(),
-                ),
-                enabled: None,
-            })
-            .collect(),
-        ..Sensors::none(n)
-    };
-    let init: Vec<u32> = (0..n as u32)
-        .filter(|&q| owner[q as usize] == Player::System)
-        .take(4)
-        .collect();
-    let init = if init.is_empty() { vec![0] } else { init };
-    let names = |p: &str| (0..4).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
-    let tg = TurnGraph::new(owner, obs, &init, &src, &act, &dst, names("a"), names("e")).unwrap();
-    Arc::new(Game::new(tg, StateSet::from_bools(&acc), sensors).unwrap())
+    crate::testing::random_observed_game(rng, n, 0.7, 1..5, 4)
 }
 
 fn with_rates(game: &Game, fp: f64, fneg: f64, delay: u32) -> Arc<Game> {

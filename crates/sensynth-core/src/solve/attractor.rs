@@ -656,15 +656,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn random_game(rng: &mut ChaCha8Rng, n: usize, hubs: bool) -> Game {
-        let owner: Vec<Player> = (0..n)
-            .map(|_| {
-                if rng.random_bool(0.5) {
-                    Player::System
-                } else {
-                    Player::Environment
-                }
-            })
-            .collect();
+        let owner = crate::testing::random_owners(rng, n);
         let (mut src, mut act, mut dst) = (vec![], vec![], vec![]);
         for q in 0..n as u32 {
             let deg = if hubs && q % 7 == 0 { 300 } else { 4 };
