@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import sensynth as ss
 from sensynth.gridworld import Gridworld, Scenario, Wumpus
@@ -159,3 +161,45 @@ def test_arena_memory_budget_checked_before_building():
     sc = Scenario.default(16)
     with pytest.raises(ss.BudgetError, match="product states"):
         sc.game(max_states=10)
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_smell_and_sensing_radius_match_their_definitions(data):
+    """Every smell sensor holds iff a Wumpus is within one cell (Chebyshev) of its cell, and
+    is enabled iff the robot is within the sensing radius, on random worlds and sensor sets."""
+    width = data.draw(st.integers(2, 6))
+    height = data.draw(st.integers(2, 6))
+    cells = [(x, y) for x in range(width) for y in range(height)]
+    regions = [
+        data.draw(st.lists(st.sampled_from(cells[1:]), min_size=1, max_size=4, unique=True))
+        for _ in range(data.draw(st.integers(1, 2)))
+    ]
+    sensors = data.draw(
+        st.none() | st.lists(st.sampled_from(cells), min_size=1, max_size=6, unique=True)
+    )
+    radius = data.draw(st.none() | st.integers(0, 7))
+    w = Gridworld(
+        width=width,
+        height=height,
+        robot_start=(0, 0),
+        wumpuses=tuple(Wumpus(tuple(r)) for r in regions),
+        regions={"r1": ((0, 0),)},
+        sensor_cells=None if sensors is None else tuple(sensors),
+        sensing_radius=radius,
+    )
+    g = ss.product(w.arena(), "G !crash")
+    _, robot, wumpus = w.decode(g.arena_state)
+    for name in g.sensor_names:
+        x, y = (int(v) for v in name.split("_")[1:])
+        cheb = np.max(np.abs(wumpus - np.array([x, y])), axis=-1)  # (n, k)
+        assert np.array_equal(g.sensor_truth(name), np.any(cheb <= 1, axis=-1)), name
+        near = np.max(np.abs(robot - np.array([x, y])), axis=-1) <= (
+            radius if radius is not None else width + height
+        )
+        assert np.array_equal(g.sensor_enabled(name), near), name
+
+
+def test_a_sensor_cell_listed_twice_is_an_error():
+    with pytest.raises(ss.ModelError, match=r"sensor cell \(1, 1\) is listed twice"):
+        world(sensor_cells=((1, 1), (0, 0), (1, 1))).arena()

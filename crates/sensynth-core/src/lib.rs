@@ -28,6 +28,7 @@ pub mod solve;
 pub mod stateset;
 #[cfg(test)]
 pub(crate) mod testing;
+pub mod timing;
 
 pub use error::{Error, Result};
 pub use stateset::StateSet;

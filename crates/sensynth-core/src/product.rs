@@ -292,6 +292,7 @@ pub fn product_with(
     max_bytes: Option<u64>,
     mode: ProductMode,
 ) -> Result<Game> {
+    let mut phases = crate::timing::Phases::start("product");
     let letter = letters(arena, dba)?;
     let sink = dba.rejecting_sinks();
     let g = &arena.graph;
@@ -314,6 +315,7 @@ pub fn product_with(
     let step = Step::new(dba, &letter, classes.as_ref());
     let (seen, count, num_edges) =
         reachable_pairs(g, dba, &sink, &step, words, &initial_pairs, limit).ok_or_else(over)?;
+    phases.done("reachable pairs");
     let fits = max_bytes.is_none_or(|limit| estimated_bytes(count, num_edges) <= limit);
     let implicit = classes.is_some() && mode.implicit(num_edges, nh, fits);
     if let Some(limit) = max_bytes {
@@ -370,6 +372,7 @@ pub fn product_with(
         }
     }
     let m = off as usize;
+    phases.done("ids and row offsets");
     let arena_state = Arc::new(arena_state);
     let csr = if implicit {
         drop(step);
@@ -404,6 +407,7 @@ pub fn product_with(
             &id_of,
         )
     };
+    phases.done("rows");
     let mut initial: Vec<u32> = initial_pairs.iter().map(|&p| id_of(p)).collect();
     drop(base);
     drop(seen);
@@ -429,8 +433,10 @@ pub fn product_with(
         sys_actions: g.sys_actions.clone(),
         env_actions: g.env_actions.clone(),
     };
+    phases.done("owners, observations, acceptance");
     let sensors = arena.sensors.lift(arena_state.clone());
     let rev = graph.graph.reverse();
+    phases.done("sensors and reverse index");
     Ok(Game {
         graph: Arc::new(graph),
         rev: Arc::new(rev),

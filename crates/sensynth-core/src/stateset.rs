@@ -110,3 +110,15 @@ impl StateSet {
         (0..self.len).map(|i| self.contains(i)).collect()
     }
 }
+
+impl StateSet {
+    /// OR `words` into the set's words from word `at` on (bit `64·at + i` of the set takes bit
+    /// `i` of the slice): merges sets built in parallel over word-aligned ranges at the cost of
+    /// a copy. Bits past the universe are dropped.
+    pub(crate) fn or_words_at(&mut self, at: usize, words: &[u64]) {
+        for (w, &x) in self.words[at..].iter_mut().zip(words) {
+            *w |= x;
+        }
+        self.trim();
+    }
+}

@@ -17,6 +17,7 @@ use sensynth_core::progress::ProgressMode;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    sensynth_core::parallel::check_environment().map_err(errors::to_py)?;
     m.add_class::<game::ModelBuilder>()?;
     m.add_class::<game::Arena>()?;
     m.add_class::<game::Dba>()?;

@@ -216,6 +216,11 @@ def find_problem(
         c = _outside(sensor_cells, width, height)
         if c is not None:
             return Problem(("sensor_cells",), f"sensor cell {c} is outside {grid}")
+        seen: set[Cell] = set()
+        for c in sensor_cells:
+            if tuple(c) in seen:
+                return Problem(("sensor_cells",), f"sensor cell {tuple(c)} is listed twice")
+            seen.add(tuple(c))
     if sensing_radius is not None and sensing_radius < 0:
         return Problem(("sensing_radius",), f"sensing radius {sensing_radius} is negative")
     return size_problem(
@@ -476,21 +481,37 @@ class Gridworld:
         """Smell sensors keyed by the Wumpus configuration (truth) and robot cell (enabled)."""
         cells = np.array(self.sensor_list, dtype=np.int64).reshape(-1, 2)
         cc = self.config_cells  # (K, k, 2)
-        dist = np.max(np.abs(cc[None, :, :, :] - cells[:, None, None, :]), axis=-1)  # (S, K, k)
-        truth = np.any(dist <= 1, axis=-1)
+        # Sensor i holds in configuration c iff some Wumpus is in the 3×3 block around the
+        # sensor's cell: scatter each Wumpus's 9 neighbour cells through a cell → sensor table
+        # (K·k·9 writes instead of an (S, K, k, 2) array of distances).
+        sensor_at = np.full((self.width, self.height), -1, dtype=np.int64)
+        sensor_at[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+        truth = np.zeros((len(cells), len(cc)), dtype=bool)
+        configs = np.arange(len(cc))
+        for i in range(cc.shape[1]):
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    x, y = cc[:, i, 0] + dx, cc[:, i, 1] + dy
+                    inside = (x >= 0) & (x < self.width) & (y >= 0) & (y < self.height)
+                    sid = np.full(len(cc), -1, dtype=np.int64)
+                    sid[inside] = sensor_at[x[inside], y[inside]]
+                    hit = sid >= 0
+                    truth[sid[hit], configs[hit]] = True
         names = tuple(f"smell_{x}_{y}" for x, y in cells.tolist())
         enabled = None
         if self.sensing_radius is not None:
-            fc = self.free_cells
-            d_rs = np.max(np.abs(fc[None, :, :] - cells[:, None, :]), axis=-1)  # (S, R)
             # A radius past the grid enables everything; clamped, it fits numpy's integers.
-            enabled = d_rs <= min(self.sensing_radius, self.width + self.height)
+            r = min(self.sensing_radius, self.width + self.height)
+            fc = self.free_cells.astype(np.int32)
+            c32 = cells.astype(np.int32)
+            enabled = np.abs(c32[:, None, 0] - fc[None, :, 0]) <= r  # (S, R), one axis at a time
+            enabled &= np.abs(c32[:, None, 1] - fc[None, :, 1]) <= r
         return SensorBank(
             names=names,
             truth=truth,
-            truth_key=w_of.astype(np.uint32),
+            truth_key=np.asarray(w_of, dtype=np.uint32),
             enabled=enabled,
-            enable_key=None if enabled is None else r_of.astype(np.uint32),
+            enable_key=None if enabled is None else np.asarray(r_of, dtype=np.uint32),
         )
 
     def distance_score(self, arena_states: np.ndarray) -> np.ndarray:

@@ -153,6 +153,7 @@ pub fn solve_buchi(game: &Arc<Game>) -> Solution {
 fn winning(game: &Game) -> Winning {
     let n = game.num_states();
     let g = &game.graph.graph;
+    let mut phases = crate::timing::Phases::start("solve");
     let mut z = StateSet::full(n);
     let mut ws = Workspace::default();
     // Z only loses the environment's attractors, so their counters carry over (see
@@ -205,6 +206,7 @@ fn winning(game: &Game) -> Winning {
             Some(&mut rank),
         );
         let yc = y.count();
+        phases.done("system attractor");
         if yc == zc {
             // At the fixed point T = F ∩ Z (an accepting state of Y not in T would have been
             // attracted, so it has a successor in Z): this attractor is the rank attractor.
@@ -219,16 +221,19 @@ fn winning(game: &Game) -> Winning {
             z.remove(q as usize);
         }
         zc = z.count();
+        phases.done("environment attractor");
     }
     drop(ws);
     drop(env);
     let (strategy, allowed) = strategy_and_allow(game, &z, &rank);
+    phases.done("WS and allow");
     // In place (the same size), so the layers and the packed ranks do not coexist.
     let rank = rank
         .into_iter()
         .enumerate()
         .map(|(q, r)| pack(z.contains(q).then_some(r)))
         .collect();
+    phases.done("ranks");
     Winning {
         win: z,
         rank,
@@ -242,14 +247,56 @@ fn winning(game: &Game) -> Winning {
 /// WS and allow, in parallel over ranges of states with about equal numbers of edges: each
 /// thread fills its states' strategy entries and the allow bits of its own edges, in words
 /// relative to its first edge; the words are then merged in order.
+///
+/// When Win₁ misses few states, allow starts from every edge and loses only the edges into
+/// the rest, found through the reverse index; then only the system rows inside Win₁ are read
+/// (for WS). On an implicit product every row read decodes its targets, so on a game that is
+/// mostly winning this reads about a third fewer edges.
 fn strategy_and_allow(
     game: &Game,
     z: &StateSet,
     rank: &[u32],
 ) -> (Vec<Option<NonZeroU32>>, StateSet) {
+    let (n, m) = (game.num_states(), game.graph.graph.num_edges());
+    let lost = n - z.count();
+    // Reading the rows of the losing states' predecessors costs about lost · (m / n)² edge
+    // reads against m for a pass over every row.
+    let avg = m as u64 / n.max(1) as u64 + 1;
+    let by_complement = (lost as u64).saturating_mul(avg * avg).saturating_mul(8) <= m as u64;
+    strategy_and_allow_with(game, z, rank, by_complement)
+}
+
+/// [`strategy_and_allow`], allow by the complement or not as `by_complement` says.
+fn strategy_and_allow_with(
+    game: &Game,
+    z: &StateSet,
+    rank: &[u32],
+    by_complement: bool,
+) -> (Vec<Option<NonZeroU32>>, StateSet) {
     let n = game.num_states();
     let g = &game.graph.graph;
     let m = g.num_edges();
+    let mut allowed = if by_complement {
+        let mut allowed = StateSet::full(m);
+        let mut preds = Vec::new();
+        for q in 0..n as u32 {
+            if !z.contains(q as usize) {
+                game.rev.for_each_pred(q, |p| preds.push(p));
+            }
+        }
+        preds.sort_unstable();
+        preds.dedup();
+        for &p in &preds {
+            for (e, _, d) in g.out(p) {
+                if !z.contains(d as usize) {
+                    allowed.remove(e);
+                }
+            }
+        }
+        allowed
+    } else {
+        StateSet::new(m)
+    };
     let threads = if m < 1 << 18 {
         1
     } else {
@@ -266,15 +313,24 @@ fn strategy_and_allow(
     let work = |a: usize, b: usize, mine: &mut [Option<NonZeroU32>]| -> (usize, Vec<u64>) {
         let first = offsets[a] as usize & !63;
         let last = offsets[b] as usize;
-        let mut words = vec![0u64; (last - first).div_ceil(64)];
+        let mut words = if by_complement {
+            Vec::new()
+        } else {
+            vec![0u64; (last - first).div_ceil(64)]
+        };
         for q in a..b {
             let q = q as u32;
             let sys = game.owner(q) == Player::System && z.contains(q as usize);
+            if by_complement && !sys {
+                continue;
+            }
             let mut best: Option<(u32, u32)> = None;
             for (e, act, d) in g.out(q) {
                 if z.contains(d as usize) {
-                    let k = e - first;
-                    words[k >> 6] |= 1u64 << (k & 63);
+                    if !by_complement {
+                        let k = e - first;
+                        words[k >> 6] |= 1u64 << (k & 63);
+                    }
                     if sys {
                         let r = rank[d as usize];
                         if best.is_none_or(|(br, _)| r < br) {
@@ -308,15 +364,55 @@ fn strategy_and_allow(
                 .collect()
         })
     };
-    let mut allowed = StateSet::new(m);
+    // Each part starts at a word boundary (its first edge rounded down), so it merges word by
+    // word; neighbouring parts share at most their boundary word.
     for (first, words) in parts {
-        for (i, &w) in words.iter().enumerate() {
-            let mut w = w;
-            while w != 0 {
-                allowed.insert(first + i * 64 + w.trailing_zeros() as usize);
-                w &= w - 1;
+        allowed.or_words_at(first / 64, &words);
+    }
+    (strategy, allowed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::random_observed_game;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// WS and allow by either route against their definitions: allow holds the edges into
+    /// Win₁, WS the least-rank successor in Win₁ with the least action among ties.
+    #[test]
+    fn strategy_and_allow_by_either_route_match_the_definitions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        for _ in 0..300 {
+            let n = rng.random_range(1..40);
+            let p = rng.random_range(0.2..0.9);
+            let game = random_observed_game(&mut rng, n, p, 0..1, 1);
+            let sol = solve_buchi(&game);
+            let g = &game.graph.graph;
+            let rank: Vec<u32> = (0..n as u32)
+                .map(|q| sol.rank(q).unwrap_or(u32::MAX))
+                .collect();
+            for by_complement in [false, true] {
+                let (strategy, allowed) =
+                    strategy_and_allow_with(&game, &sol.win, &rank, by_complement);
+                for q in 0..n as u32 {
+                    let mut best: Option<(u32, u32)> = None;
+                    for e in g.edges(q) {
+                        let d = g.dst(e);
+                        assert_eq!(allowed.contains(e as usize), sol.win.contains(d as usize));
+                        if sol.win.contains(d as usize)
+                            && best.is_none_or(|b| (rank[d as usize], g.action(e)) < b)
+                        {
+                            best = Some((rank[d as usize], g.action(e)));
+                        }
+                    }
+                    let sys = game.owner(q) == Player::System && sol.win.contains(q as usize);
+                    let want = if sys { best.map(|b| b.1) } else { None };
+                    assert_eq!(strategy[q as usize].map(|a| a.get() - 1), want, "state {q}");
+                    assert_eq!(sol.strategy(q), want, "state {q}");
+                }
             }
         }
     }
-    (strategy, allowed)
 }
