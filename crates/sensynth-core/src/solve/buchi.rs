@@ -400,7 +400,7 @@ mod tests {
                     let mut best: Option<(u32, u32)> = None;
                     for e in g.edges(q) {
                         let d = g.dst(e);
-                        assert_eq!(allowed.contains(e as usize), sol.win.contains(d as usize));
+                        assert_eq!(allowed.contains(e), sol.win.contains(d as usize));
                         if sol.win.contains(d as usize)
                             && best.is_none_or(|b| (rank[d as usize], g.action(e)) < b)
                         {
