@@ -21,6 +21,7 @@ pub mod parallel;
 pub mod planner;
 pub mod product;
 pub mod progress;
+mod radix;
 pub mod sensing;
 pub mod sensor_design;
 pub mod sim;

@@ -226,7 +226,7 @@ fn reachable_pairs(
                 }
             }
         }
-        next.sort_unstable();
+        crate::radix::sort_ids(&mut next, &mut Vec::new(), words as u64 * 64);
         (next, edges)
     };
     while !frontier.is_empty() {

@@ -123,42 +123,6 @@ pub struct Workspace {
     scratch: Vec<u32>,
 }
 
-/// Sort ids below `n`: a comparison sort for short lists, else least-significant-digit radix
-/// passes of at most 11 bits (a counting table that stays in L1), through `scratch`.
-/// O(len · ⌈log₂ n / 11⌉).
-fn sort_ids(v: &mut Vec<u32>, scratch: &mut Vec<u32>, n: usize) {
-    if v.len() < 1 << 12 {
-        v.sort_unstable();
-        return;
-    }
-    let bits = usize::BITS - n.saturating_sub(1).leading_zeros();
-    let passes = bits.div_ceil(11).max(1);
-    let width = bits.div_ceil(passes);
-    let mask = (1u32 << width) - 1;
-    scratch.clear();
-    scratch.resize(v.len(), 0);
-    let mut count = vec![0usize; 1 << width];
-    for pass in 0..passes {
-        let shift = pass * width;
-        count.iter_mut().for_each(|c| *c = 0);
-        for &x in v.iter() {
-            count[((x >> shift) & mask) as usize] += 1;
-        }
-        let mut sum = 0;
-        for c in count.iter_mut() {
-            let k = *c;
-            *c = sum;
-            sum += k;
-        }
-        for &x in v.iter() {
-            let d = ((x >> shift) & mask) as usize;
-            scratch[count[d]] = x;
-            count[d] += 1;
-        }
-        std::mem::swap(v, scratch);
-    }
-}
-
 /// Successors of `p` inside the domain: the counter of an opponent state.
 #[inline]
 fn successors_in(game: &Game, domain: &StateSet, p: u32) -> u32 {
@@ -609,7 +573,7 @@ fn run<W: Word>(
         // The next frontier in id order: the predecessor lists and per-state words it reads
         // are then visited in increasing order, which halves the cache misses of a round on
         // large games (the sets and layers do not depend on the order).
-        sort_ids(&mut ws.next, &mut ws.scratch, n);
+        crate::radix::sort_ids(&mut ws.next, &mut ws.scratch, n as u64);
         for &p in &ws.next {
             set.insert(p as usize);
             if let Some(l) = layer.as_deref_mut() {
@@ -761,34 +725,6 @@ mod tests {
                         "{round}"
                     );
                 }
-            }
-        }
-    }
-
-    #[test]
-    fn radix_sorted_ids_are_sorted() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
-        let mut scratch = Vec::new();
-        for n in [
-            1usize,
-            2,
-            1000,
-            1 << 11,
-            (1 << 11) + 1,
-            70_000,
-            1 << 22,
-            3 << 24,
-            u32::MAX as usize,
-        ] {
-            for len in [0usize, 5, 5000, 20_000] {
-                let mut v: Vec<u32> = (0..len)
-                    .map(|_| rng.random_range(0..n as u64) as u32)
-                    .collect();
-                let mut expect = v.clone();
-                expect.sort_unstable();
-                super::sort_ids(&mut v, &mut scratch, n);
-                assert_eq!(v, expect, "n {n} len {len}");
             }
         }
     }

@@ -324,6 +324,14 @@ fn strategy_and_allow_with(
             if by_complement && !sys {
                 continue;
             }
+            // Rows are sorted by action and a system state of layer i > 0 has no successor
+            // below layer i − 1 (it would have joined earlier): its first successor of layer
+            // i − 1 is WS, and the rest of the row is needed only for allow.
+            let below = if by_complement && rank[q as usize] > 0 {
+                rank[q as usize] - 1
+            } else {
+                u32::MAX
+            };
             let mut best: Option<(u32, u32)> = None;
             for (e, act, d) in g.out(q) {
                 if z.contains(d as usize) {
@@ -335,6 +343,9 @@ fn strategy_and_allow_with(
                         let r = rank[d as usize];
                         if best.is_none_or(|(br, _)| r < br) {
                             best = Some((r, act));
+                        }
+                        if r == below {
+                            break;
                         }
                     }
                 }
