@@ -351,26 +351,8 @@ pub fn product_with(
     };
     // Pass 3: ids in pair order, with their rows' offsets (a row has the arena state's degree).
     let n = count as usize;
-    let mut arena_state = Vec::with_capacity(n);
-    let mut dba_state = Vec::with_capacity(n);
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0u32);
-    let mut off = 0u32;
-    for (w, &bits) in seen.iter().enumerate() {
-        let mut bits = bits;
-        while bits != 0 {
-            let p = (w as u64) * 64 + bits.trailing_zeros() as u64;
-            bits &= bits - 1;
-            let s = (p / nh as u64) as u32;
-            let h = (p % nh as u64) as u32;
-            arena_state.push(s);
-            dba_state.push(h);
-            if !sink[h as usize] {
-                off += g.graph.degree(s) as u32;
-            }
-            offsets.push(off);
-        }
-    }
+    let (arena_state, dba_state, offsets) = ids_and_offsets(g, &seen, &base, n, nh, &sink);
+    let off = offsets[n];
     let m = off as usize;
     phases.done("ids and row offsets");
     let arena_state = Arc::new(arena_state);
@@ -452,6 +434,82 @@ pub fn product_with(
         predicates: Default::default(),
         state_names: None,
     })
+}
+
+/// Pass 3: the arena and automaton state of every id and the row offsets, in parallel over
+/// ranges of words: each thread fills its own ids (their positions are the words' ranks) with
+/// offsets relative to its first row, then adds the rows before its range.
+fn ids_and_offsets(
+    g: &TurnGraph,
+    seen: &[u64],
+    base: &[u32],
+    n: usize,
+    nh: usize,
+    sink: &[bool],
+) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    let mut arena_state = vec![0u32; n];
+    let mut dba_state = vec![0u32; n];
+    let mut offsets = vec![0u32; n + 1];
+    let threads = if n < 1 << 16 {
+        1
+    } else {
+        crate::parallel::threads()
+    };
+    let per = seen.len().div_ceil(threads).max(1);
+    let ranges: Vec<(usize, usize)> = (0..threads)
+        .map(|t| ((t * per).min(seen.len()), ((t + 1) * per).min(seen.len())))
+        .collect();
+    let first_id = |w: usize| if w < base.len() { base[w] as usize } else { n };
+    let totals: Vec<u32> = std::thread::scope(|scope| {
+        let (mut sr, mut dr, mut or) =
+            (&mut arena_state[..], &mut dba_state[..], &mut offsets[1..]);
+        let mut handles = Vec::with_capacity(threads);
+        for &(a, b) in &ranges {
+            let len = first_id(b) - first_id(a);
+            let (s_mine, s_rest) = std::mem::take(&mut sr).split_at_mut(len);
+            let (d_mine, d_rest) = std::mem::take(&mut dr).split_at_mut(len);
+            let (o_mine, o_rest) = std::mem::take(&mut or).split_at_mut(len);
+            (sr, dr, or) = (s_rest, d_rest, o_rest);
+            handles.push(scope.spawn(move || {
+                let (mut i, mut off) = (0usize, 0u32);
+                for (w, &bits) in seen[a..b].iter().enumerate() {
+                    let mut bits = bits;
+                    while bits != 0 {
+                        let p = ((a + w) as u64) * 64 + bits.trailing_zeros() as u64;
+                        bits &= bits - 1;
+                        let (s, h) = ((p / nh as u64) as u32, (p % nh as u64) as u32);
+                        s_mine[i] = s;
+                        d_mine[i] = h;
+                        if !sink[h as usize] {
+                            off += g.graph.degree(s) as u32;
+                        }
+                        o_mine[i] = off;
+                        i += 1;
+                    }
+                }
+                off
+            }));
+        }
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    // The rows before each range (the total fits: the edges were counted below u32::MAX).
+    std::thread::scope(|scope| {
+        let mut rest = &mut offsets[1..];
+        let mut before = 0u32;
+        for (t, &(a, b)) in ranges.iter().enumerate() {
+            let len = first_id(b) - first_id(a);
+            let (mine, r) = std::mem::take(&mut rest).split_at_mut(len);
+            rest = r;
+            if before > 0 {
+                scope.spawn(move || mine.iter_mut().for_each(|o| *o += before));
+            }
+            before += totals[t];
+        }
+    });
+    (arena_state, dba_state, offsets)
 }
 
 /// Pass 4 of an explicit product: the rows, in parallel over chunks of ids with about equal
@@ -627,6 +685,84 @@ mod tests {
                 assert_eq!(back.win, si.win);
             }
         }
+    }
+
+    /// The product by a naive breadth-first search over pairs (a hash map of the pairs seen,
+    /// ids in pair order), against the product's states, rows, F and doomed states; the
+    /// larger arenas give products past the size at which every pass runs in parallel.
+    #[test]
+    fn products_are_the_naive_product() {
+        let mut rng = ChaCha8Rng::seed_from_u64(71);
+        let mut large = 0;
+        for round in 0..12 {
+            let n = if round < 8 { 1 + round * 37 } else { 40_000 };
+            let props = rng.random_range(0..4);
+            let arena = random_arena(&mut rng, n, props);
+            let dba = random_dba(&mut rng, props);
+            let g = &arena.graph;
+            let letter = letters(&arena, &dba).unwrap();
+            let sink = dba.rejecting_sinks();
+            let nh = dba.num_states() as u64;
+            let mut seen = std::collections::HashSet::new();
+            let mut queue: std::collections::VecDeque<u64> = g
+                .initial
+                .iter()
+                .map(|&s| s as u64 * nh + dba.step(dba.initial, letter[s as usize]) as u64)
+                .collect();
+            seen.extend(queue.iter().copied());
+            while let Some(p) = queue.pop_front() {
+                let (s, h) = ((p / nh) as u32, (p % nh) as u32);
+                if sink[h as usize] {
+                    continue;
+                }
+                for e in g.graph.edges(s) {
+                    let s2 = g.graph.dst(e);
+                    let p2 = s2 as u64 * nh + dba.step(h, letter[s2 as usize]) as u64;
+                    if seen.insert(p2) {
+                        queue.push_back(p2);
+                    }
+                }
+            }
+            let mut pairs: Vec<u64> = seen.into_iter().collect();
+            pairs.sort_unstable();
+            large += (pairs.len() >= 1 << 16) as usize;
+            let id: std::collections::HashMap<u64, u32> = pairs
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| (p, i as u32))
+                .collect();
+            for mode in [ProductMode::Explicit, ProductMode::Implicit] {
+                let game = product_with(&arena, &dba, None, None, mode).unwrap();
+                assert_eq!(game.num_states(), pairs.len(), "round {round}");
+                let origin = game.origin.as_ref().unwrap();
+                for (q, &p) in pairs.iter().enumerate() {
+                    let (s, h) = ((p / nh) as u32, (p % nh) as u32);
+                    assert_eq!((origin.arena_state[q], origin.dba_state[q]), (s, h));
+                    assert_eq!(game.accepting.contains(q), dba.is_accepting(h));
+                    assert_eq!(game.doomed.contains(q), sink[h as usize]);
+                    let want: Vec<(u32, u32)> = if sink[h as usize] {
+                        Vec::new()
+                    } else {
+                        g.graph
+                            .edges(s)
+                            .map(|e| {
+                                let s2 = g.graph.dst(e);
+                                let h2 = dba.step(h, letter[s2 as usize]) as u64;
+                                (g.graph.action(e), id[&(s2 as u64 * nh + h2)])
+                            })
+                            .collect()
+                    };
+                    let got: Vec<(u32, u32)> = game
+                        .graph
+                        .graph
+                        .out(q as u32)
+                        .map(|(_, a, d)| (a, d))
+                        .collect();
+                    assert_eq!(got, want, "round {round}, {mode:?}: row {q}");
+                }
+            }
+        }
+        assert!(large >= 2, "{large} products large enough for the parallel passes");
     }
 
     #[test]
