@@ -185,27 +185,24 @@ def test_pgsolver_with_doomed_environment_states_agrees_with_spot():
     assert [not bool(w[q]) for q in range(3)] == sol.win.tolist()
 
 
-def test_components_arena_equals_the_same_arena_from_arrays():
-    rng = np.random.default_rng(5)
-    r, k = 5, 4
+@pytest.mark.parametrize("r, k", [(5, 4), (1, 1), (400, 300)])  # the last: rows in parallel
+def test_components_arena_equals_the_same_arena_from_arrays(r, k):
+    rng = np.random.default_rng(5 + r)
     sys_next = rng.integers(-1, r, size=(r, 3))
     env_next = rng.integers(-1, k, size=(k, 2))
     n = 2 * r * k
-    src, act, dst = [], [], []
-    for x in range(r):
-        for w in range(k):
-            for a in range(3):
-                if sys_next[x, a] >= 0:
-                    src.append(x * k + w)
-                    act.append(a)
-                    dst.append(r * k + sys_next[x, a] * k + w)
-    for x in range(r):
-        for w in range(k):
-            for b in range(2):
-                if env_next[w, b] >= 0:
-                    src.append(r * k + x * k + w)
-                    act.append(b)
-                    dst.append(x * k + env_next[w, b])
+    # Row by row as the components define them: system state x·K + w moves by sys_next[x]
+    # to R·K + x'·K + w, environment state R·K + x·K + w by env_next[w] to x·K + w'.
+    x, w, a = np.meshgrid(np.arange(r), np.arange(k), np.arange(3), indexing="ij")
+    ok = sys_next[x, a] >= 0
+    src = list((x * k + w)[ok])
+    act = list(a[ok])
+    dst = list((r * k + sys_next[x, a] * k + w)[ok])
+    x, w, b = np.meshgrid(np.arange(r), np.arange(k), np.arange(2), indexing="ij")
+    ok = env_next[w, b] >= 0
+    src += list((r * k + x * k + w)[ok])
+    act += list(b[ok])
+    dst += list((x * k + env_next[w, b])[ok])
     labels = rng.random((n, 2)) < 0.3
     common = dict(sys_actions=["a", "b", "c"], env_actions=["x", "y"], initial=[0, 1],
                   props=["p", "q"], labels=labels)
@@ -215,5 +212,7 @@ def test_components_arena_equals_the_same_arena_from_arrays():
         assert np.array_equal(arr1, arr2)
     g1, g2 = ss.product(a1, "GF p & G !q"), ss.product(a2, "GF p & G !q")
     assert np.array_equal(ss.solve(g1).win, ss.solve(g2).win)
-    with pytest.raises(ss.ModelError, match="system moves table.*state 5 does not exist"):
-        ss.Arena.from_components(sys_next=sys_next + 1, env_next=env_next, **common)
+    bad = sys_next.copy()
+    bad[0, 0] = r
+    with pytest.raises(ss.ModelError, match=f"system moves table.*state {r} does not exist"):
+        ss.Arena.from_components(sys_next=bad, env_next=env_next, **common)

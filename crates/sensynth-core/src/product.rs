@@ -762,7 +762,10 @@ mod tests {
                 }
             }
         }
-        assert!(large >= 2, "{large} products large enough for the parallel passes");
+        assert!(
+            large >= 2,
+            "{large} products large enough for the parallel passes"
+        );
     }
 
     #[test]

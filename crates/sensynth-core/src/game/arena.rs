@@ -146,7 +146,7 @@ pub struct Components {
 impl Components {
     /// The turn graph of the components with the given observations and initial states.
     pub fn turn_graph(self, obs: Vec<u32>, initial: &[u32]) -> Result<TurnGraph> {
-        use super::{check_observations, CsrBuilder, Player};
+        use super::{check_observations, Player};
         let (r, k) = (self.num_sys, self.num_env);
         let (na, nb) = (self.sys_actions.len(), self.env_actions.len());
         for (what, table, rows, cols, bound) in [
@@ -170,43 +170,7 @@ impl Components {
         }
         let n = 2 * r * k;
         super::check_state_count(n, obs.len())?;
-        let deg_sys = (0..r).map(|x| {
-            self.sys_next[x * na..(x + 1) * na]
-                .iter()
-                .filter(|t| t.is_some())
-                .count()
-        });
-        let deg_env: usize = (0..k)
-            .map(|w| {
-                self.env_next[w * nb..(w + 1) * nb]
-                    .iter()
-                    .filter(|t| t.is_some())
-                    .count()
-            })
-            .sum();
-        let edges = deg_sys.sum::<usize>() * k + r * deg_env;
-        let mut csr = CsrBuilder::with_capacity(n, edges);
-        for x in 0..r {
-            let row = &self.sys_next[x * na..(x + 1) * na];
-            for w in 0..k {
-                for (a, x2) in row.iter().enumerate() {
-                    if let Some(x2) = *x2 {
-                        csr.push_edge(a as u32, (r * k + x2 as usize * k + w) as u32);
-                    }
-                }
-                csr.end_row()?;
-            }
-        }
-        for x in 0..r {
-            for w in 0..k {
-                for (b, w2) in self.env_next[w * nb..(w + 1) * nb].iter().enumerate() {
-                    if let Some(w2) = *w2 {
-                        csr.push_edge(b as u32, (x * k + w2 as usize) as u32);
-                    }
-                }
-                csr.end_row()?;
-            }
-        }
+        let graph = self.rows()?;
         let mut owner = vec![Player::System; n];
         owner[r * k..].fill(Player::Environment);
         check_observations(&owner, &obs)?;
@@ -215,9 +179,114 @@ impl Components {
             owner,
             obs,
             initial: init,
-            graph: csr.finish(),
+            graph,
             sys_actions: self.sys_actions,
             env_actions: self.env_actions,
         })
+    }
+
+    /// The rows of [`Components::turn_graph`]: system state (x, w) (id x·K + w) moves by
+    /// `sys_next[x]` to the environment's (x', w), environment state (x, w) (id R·K + x·K + w)
+    /// by `env_next[w]` to the system's (x, w'). Every row's offset follows from the degrees
+    /// of the two tables, so the rows are written in parallel over ranges of x.
+    fn rows(&self) -> Result<super::Csr> {
+        let (r, k) = (self.num_sys, self.num_env);
+        let (na, nb) = (self.sys_actions.len(), self.env_actions.len());
+        let degree = |row: &[Option<u32>]| row.iter().filter(|t| t.is_some()).count() as u64;
+        let deg_sys: Vec<u64> = (0..r)
+            .map(|x| degree(&self.sys_next[x * na..(x + 1) * na]))
+            .collect();
+        let deg_env: Vec<u64> = (0..k)
+            .map(|w| degree(&self.env_next[w * nb..(w + 1) * nb]))
+            .collect();
+        let mut before_sys = Vec::with_capacity(r + 1);
+        before_sys.push(0u64);
+        for &d in &deg_sys {
+            before_sys.push(before_sys.last().copied().unwrap_or(0) + d);
+        }
+        let mut before_env = Vec::with_capacity(k + 1);
+        before_env.push(0u64);
+        for &d in &deg_env {
+            before_env.push(before_env.last().copied().unwrap_or(0) + d);
+        }
+        let (sys_edges, env_row) = (before_sys[r] * k as u64, before_env[k]);
+        let m = sys_edges + r as u64 * env_row;
+        if m >= u32::MAX as u64 {
+            return Err(Error::BudgetExceeded {
+                what: "number of edges".into(),
+                limit: u32::MAX as u64,
+            });
+        }
+        let n = 2 * r * k;
+        let (mut offsets, mut action, mut dst) = (
+            vec![0u32; n + 1],
+            vec![0u32; m as usize],
+            vec![0u32; m as usize],
+        );
+        let threads = if m < 1 << 18 {
+            1
+        } else {
+            crate::parallel::threads()
+        };
+        let per = r.div_ceil(threads).max(1);
+        let xs: Vec<(usize, usize)> = (0..r.div_ceil(per))
+            .map(|t| (t * per, ((t + 1) * per).min(r)))
+            .collect();
+        std::thread::scope(|scope| {
+            // Ranges of the system rows, then of the environment rows, in id order.
+            let (sys_off, env_off) = offsets[1..].split_at_mut(r * k);
+            let (sys_act, env_act) = action.split_at_mut(sys_edges as usize);
+            let (sys_dst, env_dst) = dst.split_at_mut(sys_edges as usize);
+            let (mut so, mut sa, mut sd) = (sys_off, sys_act, sys_dst);
+            let (mut eo, mut ea, mut ed) = (env_off, env_act, env_dst);
+            for &(x0, x1) in &xs {
+                let len_s = ((before_sys[x1] - before_sys[x0]) * k as u64) as usize;
+                let len_e = (x1 - x0) * env_row as usize;
+                let (o1, o2) = std::mem::take(&mut so).split_at_mut((x1 - x0) * k);
+                let (a1, a2) = std::mem::take(&mut sa).split_at_mut(len_s);
+                let (d1, d2) = std::mem::take(&mut sd).split_at_mut(len_s);
+                (so, sa, sd) = (o2, a2, d2);
+                let (p1, p2) = std::mem::take(&mut eo).split_at_mut((x1 - x0) * k);
+                let (b1, b2) = std::mem::take(&mut ea).split_at_mut(len_e);
+                let (e1, e2) = std::mem::take(&mut ed).split_at_mut(len_e);
+                (eo, ea, ed) = (p2, b2, e2);
+                let (before_sys, deg_sys, deg_env, this) = (&before_sys, &deg_sys, &deg_env, self);
+                scope.spawn(move || {
+                    let mut i = 0usize;
+                    let mut off = before_sys[x0] * k as u64;
+                    for x in x0..x1 {
+                        let row = &this.sys_next[x * na..(x + 1) * na];
+                        for w in 0..k {
+                            for (a, x2) in row.iter().enumerate() {
+                                if let Some(x2) = *x2 {
+                                    a1[i] = a as u32;
+                                    d1[i] = (r * k + x2 as usize * k + w) as u32;
+                                    i += 1;
+                                }
+                            }
+                            off += deg_sys[x];
+                            o1[(x - x0) * k + w] = off as u32;
+                        }
+                    }
+                    let mut i = 0usize;
+                    let mut off = sys_edges + x0 as u64 * env_row;
+                    for x in x0..x1 {
+                        for w in 0..k {
+                            let row = &this.env_next[w * nb..(w + 1) * nb];
+                            for (b, w2) in row.iter().enumerate() {
+                                if let Some(w2) = *w2 {
+                                    b1[i] = b as u32;
+                                    e1[i] = (x * k + w2 as usize) as u32;
+                                    i += 1;
+                                }
+                            }
+                            off += deg_env[w];
+                            p1[(x - x0) * k + w] = off as u32;
+                        }
+                    }
+                });
+            }
+        });
+        Ok(super::Csr::from_parts(offsets, action, dst))
     }
 }
