@@ -35,8 +35,8 @@ pub fn check_solution(sol: &Solution) -> Result<(), String> {
                 "state {q}: rank 0 must be exactly the accepting winning states"
             ));
         }
-        for e in g.edges(q) {
-            if sol.allowed.contains(e) != sol.win.contains(g.dst(e) as usize) {
+        for (e, _, d) in g.out(q) {
+            if sol.allowed.contains(e) != sol.win.contains(d as usize) {
                 return Err(format!(
                     "state {q}: edge {e} allowed flag disagrees with Win1"
                 ));
@@ -62,8 +62,8 @@ pub fn check_solution(sol: &Solution) -> Result<(), String> {
                 }
             }
             (Player::Environment, true) => {
-                for e in g.edges(q) {
-                    let d = g.dst(e) as usize;
+                for (_, _, d) in g.out(q) {
+                    let d = d as usize;
                     if !sol.win.contains(d) {
                         return Err(format!("environment state {q} can leave Win1"));
                     }
@@ -80,12 +80,12 @@ pub fn check_solution(sol: &Solution) -> Result<(), String> {
                         "system state {q} outside Win1 has a strategy action"
                     ));
                 }
-                if g.edges(q).any(|e| sol.win.contains(g.dst(e) as usize)) {
+                if g.out(q).any(|(_, _, d)| sol.win.contains(d as usize)) {
                     return Err(format!("system state {q} outside Win1 can move into Win1"));
                 }
             }
             (Player::Environment, false) => {
-                if !game.is_doomed(q) && !g.edges(q).any(|e| !sol.win.contains(g.dst(e) as usize)) {
+                if !game.is_doomed(q) && !g.out(q).any(|(_, _, d)| !sol.win.contains(d as usize)) {
                     return Err(format!(
                         "environment state {q} outside Win1 cannot stay outside"
                     ));

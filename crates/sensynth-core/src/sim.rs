@@ -65,13 +65,20 @@ impl Environment for GreedyEnvironment {
                 got: self.score.len(),
             });
         }
-        let best = g.edges(q).map(|e| self.score[g.dst(e) as usize]).min();
-        let Some(best) = best else { return Ok(None) };
-        let ties: Vec<usize> = g
-            .edges(q)
-            .filter(|&e| self.score[g.dst(e) as usize] == best)
+        // One pass over the row (an implicit product computes each target once).
+        let row: Vec<(u32, i64)> = g
+            .out(q)
+            .map(|(_, a, d)| (a, self.score[d as usize]))
             .collect();
-        Ok(Some(g.action(ties[rng.random_range(0..ties.len())])))
+        let Some(best) = row.iter().map(|&(_, s)| s).min() else {
+            return Ok(None);
+        };
+        let ties: Vec<u32> = row
+            .iter()
+            .filter(|&&(_, s)| s == best)
+            .map(|&(a, _)| a)
+            .collect();
+        Ok(Some(ties[rng.random_range(0..ties.len())]))
     }
 }
 
