@@ -170,7 +170,13 @@ impl Components {
         }
         let n = 2 * r * k;
         super::check_state_count(n, obs.len())?;
-        let graph = self.rows()?;
+        // The tables without the action names: the graph keeps them for its reverse index.
+        let tables = Arc::new(Components {
+            sys_actions: Vec::new(),
+            env_actions: Vec::new(),
+            ..self.clone()
+        });
+        let graph = self.rows()?.with_components(tables);
         let mut owner = vec![Player::System; n];
         owner[r * k..].fill(Player::Environment);
         check_observations(&owner, &obs)?;
@@ -288,5 +294,158 @@ impl Components {
             }
         });
         Ok(super::Csr::from_parts(offsets, action, dst))
+    }
+
+    /// The reverse index of [`Components::turn_graph`]'s graph, from the tables: the
+    /// predecessors of system state (x, w) are the environment states (x, w') with a move
+    /// w' → w, those of environment state (x', w) the system states (x, w) with a move
+    /// x → x'; one per move, sorted by source (as [`super::Csr::reverse`] lists them), and
+    /// written in parallel over ranges of x.
+    pub(crate) fn reverse(&self) -> (Vec<u32>, Vec<u32>) {
+        let (r, k) = (self.num_sys, self.num_env);
+        let (na, nb) = (self.sys_actions_len(), self.env_actions_len());
+        // Sources of each component move, by target, with multiplicity, sorted.
+        let inverse = |table: &[Option<u32>], rows: usize, cols: usize, targets: usize| {
+            let mut inv: Vec<Vec<u32>> = vec![Vec::new(); targets];
+            for x in 0..rows {
+                for t in table[x * cols..(x + 1) * cols].iter().flatten() {
+                    inv[*t as usize].push(x as u32);
+                }
+            }
+            inv
+        };
+        let into_env = inverse(&self.env_next, k, nb, k); // w → [w']
+        let into_sys = inverse(&self.sys_next, r, na, r); // x' → [x]
+        let prefix = |inv: &[Vec<u32>]| {
+            let mut p = Vec::with_capacity(inv.len() + 1);
+            p.push(0u64);
+            for l in inv {
+                p.push(p.last().copied().unwrap_or(0) + l.len() as u64);
+            }
+            p
+        };
+        let (pe, ps) = (prefix(&into_env), prefix(&into_sys));
+        let (env_moves, sys_part) = (pe[k], r as u64 * pe[k]);
+        let m = (sys_part + ps[r] * k as u64) as usize;
+        let n = 2 * r * k;
+        let mut offsets = vec![0u32; n + 1];
+        let mut src = vec![0u32; m];
+        let threads = if m < 1 << 18 {
+            1
+        } else {
+            crate::parallel::threads()
+        };
+        let per = r.div_ceil(threads).max(1);
+        let xs: Vec<(usize, usize)> = (0..r.div_ceil(per))
+            .map(|t| (t * per, ((t + 1) * per).min(r)))
+            .collect();
+        std::thread::scope(|scope| {
+            let (sys_off, env_off) = offsets[1..].split_at_mut(r * k);
+            let (sys_src, env_src) = src.split_at_mut(sys_part as usize);
+            let (mut so, mut ss) = (sys_off, sys_src);
+            let (mut eo, mut es) = (env_off, env_src);
+            for &(x0, x1) in &xs {
+                let len_s = (x1 - x0) * env_moves as usize;
+                let len_e = ((ps[x1] - ps[x0]) * k as u64) as usize;
+                let (o1, o2) = std::mem::take(&mut so).split_at_mut((x1 - x0) * k);
+                let (s1, s2) = std::mem::take(&mut ss).split_at_mut(len_s);
+                (so, ss) = (o2, s2);
+                let (p1, p2) = std::mem::take(&mut eo).split_at_mut((x1 - x0) * k);
+                let (e1, e2) = std::mem::take(&mut es).split_at_mut(len_e);
+                (eo, es) = (p2, e2);
+                let (into_env, into_sys, ps) = (&into_env, &into_sys, &ps);
+                scope.spawn(move || {
+                    let (mut i, mut off) = (0usize, x0 as u64 * env_moves);
+                    for x in x0..x1 {
+                        for (w, from) in into_env.iter().enumerate() {
+                            for &w2 in from {
+                                s1[i] = (r * k + x * k + w2 as usize) as u32;
+                                i += 1;
+                            }
+                            off += from.len() as u64;
+                            o1[(x - x0) * k + w] = off as u32;
+                        }
+                    }
+                    let (mut i, mut off) = (0usize, sys_part + ps[x0] * k as u64);
+                    for (x2, from) in into_sys.iter().enumerate().take(x1).skip(x0) {
+                        for w in 0..k {
+                            for &x in from {
+                                e1[i] = (x as usize * k + w) as u32;
+                                i += 1;
+                            }
+                            off += from.len() as u64;
+                            p1[(x2 - x0) * k + w] = off as u32;
+                        }
+                    }
+                });
+            }
+        });
+        (offsets, src)
+    }
+
+    fn sys_actions_len(&self) -> usize {
+        self.sys_next.len() / self.num_sys.max(1)
+    }
+
+    fn env_actions_len(&self) -> usize {
+        self.env_next.len() / self.num_env.max(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::game::Csr;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The reverse index from the tables against the counting sort over the edges, on random
+    /// components, some past the size of the parallel passes.
+    #[test]
+    fn component_reverse_is_the_counting_sort() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for round in 0..40 {
+            let (r, k) = if round < 36 {
+                (rng.random_range(1..12), rng.random_range(1..9))
+            } else {
+                (rng.random_range(300..500), rng.random_range(200..300))
+            };
+            let (na, nb) = (rng.random_range(1..5), rng.random_range(1..4));
+            let mut table = |rows: usize, cols: usize, bound: usize| -> Vec<Option<u32>> {
+                (0..rows * cols)
+                    .map(|_| {
+                        rng.random_bool(0.7)
+                            .then(|| rng.random_range(0..bound as u32))
+                    })
+                    .collect()
+            };
+            let comp = Components {
+                num_sys: r,
+                num_env: k,
+                sys_next: table(r, na, r),
+                env_next: table(k, nb, k),
+                sys_actions: (0..na).map(|a| format!("a{a}")).collect(),
+                env_actions: (0..nb).map(|b| format!("b{b}")).collect(),
+            };
+            let n = 2 * r * k;
+            let obs = (0..n as u32)
+                .map(|q| (q >= (r * k) as u32) as u32)
+                .collect();
+            let tg = comp.turn_graph(obs, &[0]).unwrap();
+            let g = &tg.graph;
+            let plain = Csr::from_parts(
+                g.offsets().to_vec(),
+                g.actions().to_vec(),
+                g.targets().to_vec(),
+            );
+            let (fast, slow) = (g.reverse(), plain.reverse());
+            for q in 0..n as u32 {
+                assert_eq!(
+                    fast.preds_of(q),
+                    slow.preds_of(q),
+                    "round {round}: state {q}"
+                );
+            }
+        }
     }
 }

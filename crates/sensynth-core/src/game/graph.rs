@@ -39,6 +39,9 @@ pub struct Csr {
     view: Option<Arc<ProductView>>,
     /// The action and target arrays of an implicit graph, once asked for.
     full: OnceLock<(Vec<u32>, Vec<u32>)>,
+    /// The two components of an arena built from them, whose reverse index follows from
+    /// their tables (see [`super::Components`]).
+    components: Option<Arc<super::Components>>,
 }
 
 /// Predecessor lists: the sources of the edges entering `q`, sorted by source, one per edge;
@@ -230,7 +233,14 @@ impl Csr {
             dst,
             view: None,
             full: OnceLock::new(),
+            components: None,
         }
+    }
+
+    /// The graph of `components` (its rows as [`super::Components`] generates them).
+    pub(crate) fn with_components(mut self, components: Arc<super::Components>) -> Csr {
+        self.components = Some(components);
+        self
     }
 
     /// An implicit graph: the row offsets and the view that computes the edges.
@@ -241,6 +251,7 @@ impl Csr {
             dst: Vec::new(),
             view: Some(view),
             full: OnceLock::new(),
+            components: None,
         }
     }
 
@@ -423,6 +434,14 @@ impl Csr {
                 offsets: Vec::new(),
                 src: Vec::new(),
                 view: Some(v.clone()),
+            };
+        }
+        if let Some(c) = &self.components {
+            let (offsets, src) = c.reverse();
+            return Reverse {
+                offsets,
+                src,
+                view: None,
             };
         }
         let n = self.num_nodes();
