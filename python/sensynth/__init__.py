@@ -26,6 +26,7 @@ from .planner import Act, Planner, Sense
 from .shield import Shield
 from .sim import SimulationResult, simulate
 from .solve import Solution, solve
+from .threads import set_threads, threads
 from .verify import Verification, design_sensors, replay, verify
 
 __version__: str = _core.__version__
@@ -60,10 +61,12 @@ __all__ = [
     "load",
     "product",
     "save",
+    "set_threads",
     "simulate",
     "simulate_exact",
     "solve",
     "solve_exact",
+    "threads",
     "translate",
     "Verification",
     "design_sensors",

@@ -64,6 +64,7 @@ from .schema import (
     schema_error,
     suggest,
 )
+from .threads import set_threads
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -447,6 +448,7 @@ def build_game(
     spec: Mapping[str, Any], key: str, values: Mapping[str, Any]
 ) -> _Game | SensynthError:
     """Build and solve the game ``key`` (a Ray task): the solved game, or the error."""
+    _use_threads(spec)
     try:
         return _game(spec, key, values)
     except SensynthError as e:
@@ -470,6 +472,7 @@ def run_chunk(
     """
     from . import __version__
 
+    _use_threads(spec)
     if prebuilt is not None:
         cache_key = f"{spec['source']}\0{key}"
         _CACHE[cache_key] = prebuilt
@@ -495,6 +498,12 @@ def run_chunk(
         row["point_s"] = time.perf_counter() - t0
         rows.append(row)
     return rows
+
+
+def _use_threads(spec: Mapping[str, Any]) -> None:
+    """A worker's share of the cores for the core's parallel passes (see run_sweep)."""
+    if spec.get("threads") is not None:
+        set_threads(spec["threads"])
 
 
 def _spec(sweep: Sweep) -> dict[str, Any]:
@@ -738,6 +747,9 @@ def run_sweep(
         progress(state)
     tasks = _chunks(sweep, todo, workers)
     spec = _spec(sweep)
+    # Each worker process gets its share of the cores for the core's parallel passes (a Ray
+    # task asks for one CPU), so that workers × threads does not oversubscribe the machine.
+    spec["threads"] = 1 if backend == "ray" else min(64, max(1, (os.cpu_count() or 1) // workers))
     stream = (
         _local(spec, tasks, workers) if backend == "local" else _ray(spec, tasks, workers, address)
     )

@@ -1,16 +1,39 @@
 //! How many threads a parallel pass may use: the available cores, at most 8 (past that the
-//! passes here are bound by memory bandwidth, not cores), or `SENSYNTH_THREADS` when set (a
-//! cluster worker sharing a node, a measurement that must not depend on a second core).
+//! passes here are bound by memory bandwidth, not cores), or `SENSYNTH_THREADS` when set, or
+//! what [`set_threads`] set last (a cluster worker sharing a node, a sweep's worker processes,
+//! a measurement that must not depend on a second core). Results never depend on it.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
+
+/// Set by [`set_threads`]; 0: not set.
+static CHOSEN: AtomicUsize = AtomicUsize::new(0);
 
 /// Worker threads for a parallel pass.
 pub fn threads() -> usize {
-    static THREADS: OnceLock<usize> = OnceLock::new();
-    *THREADS.get_or_init(|| {
-        let cores = std::thread::available_parallelism().map_or(1, |t| t.get());
-        from_setting(std::env::var("SENSYNTH_THREADS").ok().as_deref(), cores)
-    })
+    static DEFAULT: OnceLock<usize> = OnceLock::new();
+    match CHOSEN.load(Ordering::Relaxed) {
+        0 => *DEFAULT.get_or_init(|| {
+            let cores = std::thread::available_parallelism().map_or(1, |t| t.get());
+            from_setting(std::env::var("SENSYNTH_THREADS").ok().as_deref(), cores)
+        }),
+        t => t,
+    }
+}
+
+/// Use `threads` threads (1 to 64) in the parallel passes from now on, in this process;
+/// `None`: back to the default (`SENSYNTH_THREADS`, else the cores).
+pub fn set_threads(threads: Option<i64>) -> crate::error::Result<()> {
+    match threads {
+        None => CHOSEN.store(0, Ordering::Relaxed),
+        Some(t @ 1..=64) => CHOSEN.store(t as usize, Ordering::Relaxed),
+        Some(t) => {
+            return Err(crate::error::Error::invalid(format!(
+                "set_threads(): {t} threads; expected 1 to 64 (or None for the default)"
+            )))
+        }
+    }
+    Ok(())
 }
 
 /// The thread count for the setting `value` of `SENSYNTH_THREADS` on `cores` cores: a
@@ -55,7 +78,21 @@ fn check_settings(threads: Option<&str>, product: Option<&str>) -> crate::error:
 
 #[cfg(test)]
 mod tests {
-    use super::{check_settings, from_setting};
+    use super::{check_settings, from_setting, set_threads, threads};
+
+    #[test]
+    fn threads_can_be_set_and_reset() {
+        let default = threads();
+        set_threads(Some(3)).unwrap();
+        assert_eq!(threads(), 3);
+        for bad in [0, -1, 65] {
+            let e = set_threads(Some(bad)).unwrap_err().to_string();
+            assert!(e.contains(&format!("{bad} threads")), "{e}");
+            assert_eq!(threads(), 3);
+        }
+        set_threads(None).unwrap();
+        assert_eq!(threads(), default);
+    }
 
     #[test]
     fn settings_are_checked() {

@@ -44,6 +44,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(noisy::sensor_errors, m)?)?;
     m.add_function(wrap_pyfunction!(noisy::sensor_likelihood, m)?)?;
     m.add_function(wrap_pyfunction!(noisy::sensor_likelihoods, m)?)?;
+    m.add_function(wrap_pyfunction!(set_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(threads, m)?)?;
     m.add("DEFAULT_RISK", sensynth_core::noisy::DEFAULT_RISK)?;
     m.add(
         "DEFAULT_READING_BUDGET",
@@ -75,4 +77,17 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         sensynth_core::game::Player::Environment as u8,
     )?;
     Ok(())
+}
+
+/// Use `threads` threads in the core's parallel passes (None: the default).
+#[pyfunction]
+#[pyo3(signature = (threads))]
+fn set_threads(threads: Option<i64>) -> PyResult<()> {
+    sensynth_core::parallel::set_threads(threads).map_err(errors::to_py)
+}
+
+/// The threads the core's parallel passes use.
+#[pyfunction]
+fn threads() -> usize {
+    sensynth_core::parallel::threads()
 }

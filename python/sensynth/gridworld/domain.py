@@ -218,9 +218,10 @@ def find_problem(
             return Problem(("sensor_cells",), f"sensor cell {c} is outside {grid}")
         seen: set[Cell] = set()
         for c in sensor_cells:
-            if tuple(c) in seen:
-                return Problem(("sensor_cells",), f"sensor cell {tuple(c)} is listed twice")
-            seen.add(tuple(c))
+            cell = (c[0], c[1])
+            if cell in seen:
+                return Problem(("sensor_cells",), f"sensor cell {cell} is listed twice")
+            seen.add(cell)
     if sensing_radius is not None and sensing_radius < 0:
         return Problem(("sensing_radius",), f"sensing radius {sensing_radius} is negative")
     return size_problem(
