@@ -184,6 +184,23 @@ impl<'a, M: Mask> Search<'a, M> {
         }
     }
 
+    /// Does some sensor of `cands` split `b` (cut it into two non-empty parts while enabled on
+    /// all of it)? Exactly when [`Search::plan`] finds a split, without scoring or ordering.
+    fn can_split(&self, b: &M, cands: &[u32]) -> bool {
+        let (lo, hi) = b.range();
+        let bw = &b.words()[lo..hi];
+        let nb = b.count();
+        cands.iter().any(|&s| {
+            let (_, t, en) = &self.sensors[s as usize];
+            let c = and_count_in(bw, &t.words()[lo..hi]);
+            c != 0
+                && c != nb
+                && en
+                    .as_ref()
+                    .is_none_or(|en| subset_in(bw, &en.words()[lo..hi]))
+        })
+    }
+
     /// The distinct splits of `b`, most promising first: in the paper's mode by the number of
     /// conflicting pairs they separate, otherwise by balance; then by sensor index. Only the
     /// sensors of `cands` (a superset of those whose truth cuts `b`) are looked at, and no
@@ -405,13 +422,7 @@ impl<'a, M: Mask> Search<'a, M> {
             return Ok(found);
         }
         let (lb, plan) = match self.memo.get(b.words()) {
-            Some((Entry::AtLeast(k), plan)) => {
-                let plan = match plan {
-                    Some(p) => p.clone(),
-                    None => Rc::new(self.plan(b, cands)),
-                };
-                (*k, plan)
-            }
+            Some((Entry::AtLeast(k), plan)) => (*k, plan.clone()),
             Some(_) => unreachable!("probe() settles solved and unsolvable nodes"),
             None => {
                 self.visited += 1;
@@ -426,13 +437,21 @@ impl<'a, M: Mask> Search<'a, M> {
                     self.memo.insert(b.clone(), (solved, None));
                     return Ok(Found::Solved(0));
                 }
-                if b.intersects(&self.bad) {
+                if b.intersects(&self.bad) || !self.can_split(b, cands) {
                     self.memo.insert(b.clone(), (Entry::Unsolvable, None));
                     return Ok(Found::Fail { cutoff: false });
                 }
-                (self.lower_bound(b), Rc::new(self.plan(b, cands)))
+                let lb = self.lower_bound(b);
+                if limit < lb {
+                    // Most nodes are first met at the frontier of a deepening pass and never
+                    // expanded: their plan is made when a deeper pass reaches them.
+                    self.memo.insert(b.clone(), (Entry::AtLeast(lb), None));
+                    return Ok(Found::Fail { cutoff: true });
+                }
+                (lb, None)
             }
         };
+        let plan = plan.unwrap_or_else(|| Rc::new(self.plan(b, cands)));
         if plan.splits.is_empty() {
             self.memo.insert(b.clone(), (Entry::Unsolvable, None));
             return Ok(Found::Fail { cutoff: false });
