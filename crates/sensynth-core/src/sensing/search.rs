@@ -132,7 +132,8 @@ impl<'a, M: Mask> Search<'a, M> {
                 bad.set(i);
             }
         }
-        let acts = actions(tables, states, words);
+        let with_lower = matches!(mode, ProgressMode::Rank | ProgressMode::Greedy);
+        let acts = actions(tables, states, words, with_lower);
         let conflicts = if mode == ProgressMode::Paper {
             conflicts(tables, states, &bad, words)
         } else {
@@ -651,10 +652,30 @@ fn is_covered<M: Mask>(b: &[u64], lo: usize, parts: &[M], which: &[u32]) -> bool
 }
 
 /// The per-action masks over the positions of `states` (actions compacted to those allowed
-/// at some position).
-fn actions<M: Mask>(tables: &ProgressTables, states: &[u32], words: usize) -> Actions<M> {
+/// at some position); the LOWER masks only `with_lower` (the paper's and the fixed mode do not
+/// read them), otherwise they stay empty.
+fn actions<M: Mask>(
+    tables: &ProgressTables,
+    states: &[u32],
+    words: usize,
+    with_lower: bool,
+) -> Actions<M> {
+    // The rows first, in a loop of independent reads: the tables are large and a belief's
+    // states are spread over them, so the reads overlap only when nothing else waits on them.
+    let tw = tables.words();
+    let mut allow_rows = Vec::with_capacity(states.len() * tw);
+    for &q in states {
+        allow_rows.extend_from_slice(tables.allow_row(q));
+    }
+    let mut lower_rows = Vec::new();
+    if with_lower {
+        lower_rows.reserve(states.len() * tw);
+        for &q in states {
+            lower_rows.extend_from_slice(tables.lower_row(q));
+        }
+    }
     // Compact id of each action, u32::MAX while not met.
-    let mut compact = vec![u32::MAX; tables.words() * 64];
+    let mut compact = vec![u32::MAX; tw * 64];
     let mut acts = Actions {
         allow: Vec::new(),
         ws: Vec::new(),
@@ -663,9 +684,14 @@ fn actions<M: Mask>(tables: &ProgressTables, states: &[u32], words: usize) -> Ac
         list: Vec::new(),
     };
     acts.off.push(0);
-    for (k, &q) in states.iter().enumerate() {
-        let lower = tables.lower_row(q);
-        for (w, &row) in tables.allow_row(q).iter().enumerate() {
+    for k in 0..states.len() {
+        let row = &allow_rows[k * tw..(k + 1) * tw];
+        for (w, &row) in row.iter().enumerate() {
+            let lower = if with_lower {
+                lower_rows[k * tw + w]
+            } else {
+                0
+            };
             let mut bits = row;
             while bits != 0 {
                 let bit = bits.trailing_zeros();
@@ -680,7 +706,7 @@ fn actions<M: Mask>(tables: &ProgressTables, states: &[u32], words: usize) -> Ac
                 }
                 let c = *c;
                 acts.allow[c as usize].set(k);
-                if (lower[w] >> bit) & 1 == 1 {
+                if (lower >> bit) & 1 == 1 {
                     acts.lower[c as usize].set(k);
                 }
                 acts.list.push(c);
@@ -828,10 +854,12 @@ fn sensors<M: Mask>(
     // others cut nothing.
     let truth: Vec<(u32, M)> = match index.filter(|ix| ix.is_for(s)) {
         Some(ix) => {
+            // The keys first, in a loop of independent reads (see `actions`).
+            let keys: Vec<usize> = states.iter().map(|&q| truth_key(s, q)).collect();
             let mut slot = vec![u32::MAX; s.len()];
             let mut found: Vec<(u32, M)> = Vec::new();
-            for (k, &q) in states.iter().enumerate() {
-                for &i in ix.holding_at(truth_key(s, q)) {
+            for (k, &key) in keys.iter().enumerate() {
+                for &i in ix.holding_at(key) {
                     let j = &mut slot[i as usize];
                     if *j == u32::MAX {
                         *j = found.len() as u32;
