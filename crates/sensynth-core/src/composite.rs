@@ -186,7 +186,10 @@ impl Controller {
         if let Some(support) = self.tables.support(states, self.mode) {
             return Ok(Choice::Progress(support));
         }
-        let reason = match self.sensing_query(belief) {
+        let reason = match self
+            .sensing
+            .query_undefined(self.sol.game(), &self.tables, states)
+        {
             SensingAnswer::Sense { sensor, depth } => return Ok(Choice::Sense { sensor, depth }),
             // Reach means f_P is defined, which was just found false.
             SensingAnswer::Reach => {

@@ -119,6 +119,28 @@ impl SensingStrategy {
     /// f_S(B) for a belief given as sorted distinct state ids, computing and caching what is
     /// needed.
     pub fn query(&mut self, game: &Game, tables: &ProgressTables, belief: &[u32]) -> SensingAnswer {
+        self.query_checked(game, tables, belief, true)
+    }
+
+    /// [`SensingStrategy::query`] at a belief where f_P is known to be undefined (the
+    /// composite strategy has just evaluated it): the same answer without testing Reach again.
+    pub(crate) fn query_undefined(
+        &mut self,
+        game: &Game,
+        tables: &ProgressTables,
+        belief: &[u32],
+    ) -> SensingAnswer {
+        debug_assert!(!tables.is_defined(belief, self.mode));
+        self.query_checked(game, tables, belief, false)
+    }
+
+    fn query_checked(
+        &mut self,
+        game: &Game,
+        tables: &ProgressTables,
+        belief: &[u32],
+        test_reach: bool,
+    ) -> SensingAnswer {
         match self.cache.get(belief) {
             Some(&Entry::Solved { depth: 0, .. }) => return SensingAnswer::Reach,
             Some(&Entry::Solved {
@@ -131,7 +153,7 @@ impl SensingStrategy {
         if belief.is_empty() {
             return SensingAnswer::Unsolvable;
         }
-        if tables.is_defined(belief, self.mode) {
+        if test_reach && tables.is_defined(belief, self.mode) {
             return SensingAnswer::Reach;
         }
         let index = self.index(game);
