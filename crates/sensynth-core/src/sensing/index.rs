@@ -9,6 +9,7 @@
 //! nothing and is never looked at. Building the index costs O(|sensors| · keys / 64 + nnz)
 //! once per game; past [`MAX_ENTRIES`] entries it is not built and queries test every sensor.
 
+use super::mask::Mask;
 use crate::game::Sensors;
 
 /// Most (key, sensor) pairs an index holds (16 MiB of ids).
@@ -72,7 +73,64 @@ impl SensorIndex {
     pub(crate) fn holding_at(&self, key: usize) -> &[u32] {
         &self.sensors[self.offsets[key] as usize..self.offsets[key + 1] as usize]
     }
+
+    /// The truth masks over the positions of a query (whose truth keys are `keys`) of the
+    /// sensors that hold at some position, in index order (`words`: the query's words).
+    pub(crate) fn truth_masks<M: Mask>(&self, keys: &[usize], words: usize) -> Vec<(u32, M)> {
+        let num = self.origin.1;
+        if num.saturating_mul(M::empty(words).words().len()) <= DIRECT_TRUTH_WORDS {
+            self.truth_direct(keys, words)
+        } else {
+            self.truth_slots(keys, words)
+        }
+    }
+
+    /// [`SensorIndex::truth_masks`] from a table with a row per sensor of the game: each
+    /// (position, holding sensor) pair sets one bit where it belongs, without a lookup or a
+    /// branch. O(sensors · words + Σ_q |sensors holding at q|).
+    fn truth_direct<M: Mask>(&self, keys: &[usize], words: usize) -> Vec<(u32, M)> {
+        let ml = M::empty(words).words().len();
+        if ml == 0 {
+            return Vec::new(); // no positions: no sensor holds anywhere
+        }
+        let mut table = vec![0u64; self.origin.1 * ml];
+        for (k, &key) in keys.iter().enumerate() {
+            let (w, bit) = (k / 64, 1u64 << (k % 64));
+            for &i in self.holding_at(key) {
+                table[i as usize * ml + w] |= bit;
+            }
+        }
+        table
+            .chunks_exact(ml)
+            .enumerate()
+            .filter(|(_, t)| t.iter().any(|&x| x != 0))
+            .map(|(i, t)| (i as u32, M::from_words(t)))
+            .collect()
+    }
+
+    /// [`SensorIndex::truth_masks`] with a mask only for the sensors met (for games with many
+    /// sensors). O(sensors + Σ_q |sensors holding at q| + m log m) for the m sensors met.
+    fn truth_slots<M: Mask>(&self, keys: &[usize], words: usize) -> Vec<(u32, M)> {
+        let mut slot = vec![u32::MAX; self.origin.1];
+        let mut found: Vec<(u32, M)> = Vec::new();
+        for (k, &key) in keys.iter().enumerate() {
+            for &i in self.holding_at(key) {
+                let j = &mut slot[i as usize];
+                if *j == u32::MAX {
+                    *j = found.len() as u32;
+                    found.push((i, M::empty(words)));
+                }
+                found[*j as usize].1.set(k);
+            }
+        }
+        found.sort_unstable_by_key(|(i, _)| *i);
+        found
+    }
 }
+
+/// Most words of the per-sensor table of [`SensorIndex::truth_masks`] (512 KiB); past it the
+/// sensors met get a slot each.
+const DIRECT_TRUTH_WORDS: usize = 1 << 16;
 
 pub(crate) fn origin(s: &Sensors) -> (usize, usize, usize) {
     (s.sensors.as_ptr() as usize, s.len(), s.num_truth_keys)
@@ -100,6 +158,7 @@ pub(crate) fn enable_key(s: &Sensors, q: u32) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use super::super::mask::{Small, Wide};
     use super::*;
     use crate::game::Sensor;
     use crate::StateSet;
@@ -143,6 +202,41 @@ mod tests {
         };
         s.check(n).expect("a valid sensor set");
         (s, n)
+    }
+
+    /// Both ways of building a query's truth masks give the masks of the definition.
+    fn check_truth_masks<M: Mask + std::fmt::Debug>(rng: &mut ChaCha8Rng, max_len: usize) {
+        let (s, n) = random_sensors(rng);
+        let index = SensorIndex::build(&s).expect("small");
+        // The positions of a query (states may repeat here, so that queries span several
+        // words although the games are small).
+        let len = rng.random_range(0..=max_len);
+        let states: Vec<u32> = (0..len).map(|_| rng.random_range(0..n as u32)).collect();
+        let keys: Vec<usize> = states.iter().map(|&q| truth_key(&s, q)).collect();
+        let words = states.len().div_ceil(64);
+        let want: Vec<(u32, M)> = (0..s.len())
+            .filter_map(|i| {
+                let mut t = M::empty(words);
+                for (k, &q) in states.iter().enumerate() {
+                    if s.is_true(i, q) {
+                        t.set(k);
+                    }
+                }
+                (!t.is_empty()).then_some((i as u32, t))
+            })
+            .collect();
+        assert_eq!(index.truth_direct::<M>(&keys, words), want);
+        assert_eq!(index.truth_slots::<M>(&keys, words), want);
+        assert_eq!(index.truth_masks::<M>(&keys, words), want);
+    }
+
+    #[test]
+    fn truth_masks_by_table_and_by_slots_agree_with_the_sensors() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..300 {
+            check_truth_masks::<Small>(&mut rng, 128);
+            check_truth_masks::<Wide>(&mut rng, 300);
+        }
     }
 
     #[test]

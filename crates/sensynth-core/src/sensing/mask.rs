@@ -102,7 +102,7 @@ pub(crate) fn and_count_in(a: &[u64], b: &[u64]) -> usize {
 }
 
 /// Up to 128 positions.
-#[derive(Clone, PartialEq, Eq, Hash)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct Small([u64; 2]);
 
 impl Mask for Small {
@@ -132,7 +132,7 @@ impl Borrow<[u64]> for Small {
 }
 
 /// Any number of positions.
-#[derive(Clone, PartialEq, Eq, Hash)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct Wide(Box<[u64]>);
 
 impl Mask for Wide {

@@ -102,10 +102,27 @@ pub(crate) struct Search<'a, M: Mask> {
     scratch: Vec<u32>,
 }
 
+#[derive(Clone, Copy)]
 enum Found {
     Solved(u32),
     Fail { cutoff: bool },
 }
+
+/// What the memo knows about a node at a depth limit.
+enum Known {
+    /// Enough to answer at this limit.
+    Settled(Found),
+    /// A lower bound within the limit ([`PENDING`]: not computed yet), and the node's plan
+    /// if made.
+    Bound(u32, Option<Rc<Plan>>),
+    /// Nothing: the node was never visited.
+    New,
+}
+
+/// The bound of a node met at a pass's frontier (limit 0) and not expanded: it is in no
+/// Reach, so its depth is at least 1, and [`Search::lower_bound`] is computed only if a
+/// deeper pass reaches it.
+const PENDING: u32 = 0;
 
 struct OverBudget;
 
@@ -373,18 +390,31 @@ impl<'a, M: Mask> Search<'a, M> {
         32 - (c - 1).leading_zeros()
     }
 
-    /// What the memo says about the node with these words at `limit`, when that settles it
-    /// without expanding the node.
-    fn probe(&self, words: &[u64], limit: u32) -> Option<Found> {
+    /// What the memo knows about the node with these words, at `limit`.
+    fn lookup(&self, words: &[u64], limit: u32) -> Known {
         match self.memo.get(words) {
-            Some(&(Entry::Solved { depth, .. }, _)) => Some(if depth <= limit {
+            None => Known::New,
+            Some(&(Entry::Solved { depth, .. }, _)) => Known::Settled(if depth <= limit {
                 Found::Solved(depth)
             } else {
                 Found::Fail { cutoff: true }
             }),
-            Some((Entry::Unsolvable, _)) => Some(Found::Fail { cutoff: false }),
-            Some(&(Entry::AtLeast(k), _)) if limit < k => Some(Found::Fail { cutoff: true }),
-            _ => None,
+            Some((Entry::Unsolvable, _)) => Known::Settled(Found::Fail { cutoff: false }),
+            // A pending bound is at least 1 (the node is not in Reach).
+            Some(&(Entry::AtLeast(k), _)) if limit < k.max(1) => {
+                Known::Settled(Found::Fail { cutoff: true })
+            }
+            Some((Entry::AtLeast(k), plan)) => Known::Bound(*k, plan.clone()),
+        }
+    }
+
+    /// Sets the memo's node for `b`.
+    fn remember(&mut self, b: &M, node: Node) {
+        match self.memo.get_mut(b.words()) {
+            Some(v) => *v = node,
+            None => {
+                self.memo.insert(b.clone(), node);
+            }
         }
     }
 
@@ -407,93 +437,100 @@ impl<'a, M: Mask> Search<'a, M> {
         } else {
             buf.extend(b.words().iter().zip(t).map(|(x, y)| x & !y));
         }
-        if let Some(found) = self.probe(buf, limit) {
-            return Ok(found);
+        match self.lookup(buf, limit) {
+            Known::Settled(found) => Ok(found),
+            known => self.solve(M::from_words(buf), limit, cands, known),
         }
-        self.solve(&M::from_words(buf), limit, cands)
     }
 
+    /// Solve `b` within `limit`, the memo knowing `known` of it (not settled).
     fn solve(
         &mut self,
-        b: &M,
+        b: M,
         limit: u32,
         cands: &Rc<[u32]>,
+        known: Known,
     ) -> std::result::Result<Found, OverBudget> {
-        if let Some(found) = self.probe(b.words(), limit) {
-            return Ok(found);
-        }
-        let (lb, plan) = match self.memo.get(b.words()) {
-            Some((Entry::AtLeast(k), plan)) => (*k, plan.clone()),
-            Some(_) => unreachable!("probe() settles solved and unsolvable nodes"),
-            None => {
+        let (lb, plan) = match known {
+            Known::Settled(found) => return Ok(found),
+            // Met before at a pass's frontier: the bound is computed now.
+            Known::Bound(PENDING, _) => {
+                let lb = self.lower_bound(&b);
+                if limit < lb {
+                    self.remember(&b, (Entry::AtLeast(lb), None));
+                    return Ok(Found::Fail { cutoff: true });
+                }
+                (lb, None)
+            }
+            Known::Bound(k, plan) => (k, plan),
+            Known::New => {
                 self.visited += 1;
                 if self.visited > self.budget {
                     return Err(OverBudget);
                 }
-                if self.is_reach(b) {
+                if self.is_reach(&b) {
                     let solved = Entry::Solved {
                         depth: 0,
                         sensor: None,
                     };
-                    self.memo.insert(b.clone(), (solved, None));
+                    self.memo.insert(b, (solved, None));
                     return Ok(Found::Solved(0));
                 }
-                if b.intersects(&self.bad) || !self.can_split(b, cands) {
-                    self.memo.insert(b.clone(), (Entry::Unsolvable, None));
+                if b.intersects(&self.bad) || !self.can_split(&b, cands) {
+                    self.memo.insert(b, (Entry::Unsolvable, None));
                     return Ok(Found::Fail { cutoff: false });
                 }
-                let lb = self.lower_bound(b);
+                // Most nodes are first met at the frontier of a deepening pass (limit 0) and
+                // never expanded: their bound (at least 1) and their plan are made when a
+                // deeper pass reaches them.
+                if limit == 0 {
+                    self.memo.insert(b, (Entry::AtLeast(PENDING), None));
+                    return Ok(Found::Fail { cutoff: true });
+                }
+                let lb = self.lower_bound(&b);
                 if limit < lb {
-                    // Most nodes are first met at the frontier of a deepening pass and never
-                    // expanded: their plan is made when a deeper pass reaches them.
-                    self.memo.insert(b.clone(), (Entry::AtLeast(lb), None));
+                    self.memo.insert(b, (Entry::AtLeast(lb), None));
                     return Ok(Found::Fail { cutoff: true });
                 }
                 (lb, None)
             }
         };
-        let plan = plan.unwrap_or_else(|| Rc::new(self.plan(b, cands)));
+        let plan = plan.unwrap_or_else(|| Rc::new(self.plan(&b, cands)));
         if plan.splits.is_empty() {
-            self.memo.insert(b.clone(), (Entry::Unsolvable, None));
+            self.remember(&b, (Entry::Unsolvable, None));
             return Ok(Found::Fail { cutoff: false });
-        }
-        if limit < lb {
-            self.memo
-                .insert(b.clone(), (Entry::AtLeast(lb), Some(plan)));
-            return Ok(Found::Fail { cutoff: true });
         }
         let mut buf = Vec::with_capacity(b.words().len());
         let mut d = lb;
         while d <= limit {
             let mut any_cutoff = false;
             for &s in plan.splits.iter() {
-                let k1 = match self.solve_part(b, s, true, d - 1, &plan.cands, &mut buf)? {
+                let k1 = match self.solve_part(&b, s, true, d - 1, &plan.cands, &mut buf)? {
                     Found::Solved(k) => k,
                     Found::Fail { cutoff } => {
                         any_cutoff |= cutoff;
                         continue;
                     }
                 };
-                match self.solve_part(b, s, false, d - 1, &plan.cands, &mut buf)? {
+                match self.solve_part(&b, s, false, d - 1, &plan.cands, &mut buf)? {
                     Found::Solved(k2) => {
                         let depth = 1 + k1.max(k2);
                         let solved = Entry::Solved {
                             depth,
                             sensor: Some(self.sensors[s as usize].0),
                         };
-                        self.memo.insert(b.clone(), (solved, None));
+                        self.remember(&b, (solved, None));
                         return Ok(Found::Solved(depth));
                     }
                     Found::Fail { cutoff } => any_cutoff |= cutoff,
                 }
             }
             if !any_cutoff {
-                self.memo.insert(b.clone(), (Entry::Unsolvable, None));
+                self.remember(&b, (Entry::Unsolvable, None));
                 return Ok(Found::Fail { cutoff: false });
             }
             d += 1;
-            self.memo
-                .insert(b.clone(), (Entry::AtLeast(d), Some(plan.clone())));
+            self.remember(&b, (Entry::AtLeast(d), Some(plan.clone())));
         }
         Ok(Found::Fail { cutoff: true })
     }
@@ -505,7 +542,8 @@ impl<'a, M: Mask> Search<'a, M> {
         let all: Rc<[u32]> = (0..self.sensors.len() as u32).collect();
         let mut limit = 1u32;
         let ans = loop {
-            match self.solve(&root, limit, &all) {
+            let known = self.lookup(root.words(), limit);
+            match self.solve(root.clone(), limit, &all, known) {
                 Err(OverBudget) => {
                     break SensingAnswer::OverBudget {
                         nodes: self.visited,
@@ -856,20 +894,7 @@ fn sensors<M: Mask>(
         Some(ix) => {
             // The keys first, in a loop of independent reads (see `actions`).
             let keys: Vec<usize> = states.iter().map(|&q| truth_key(s, q)).collect();
-            let mut slot = vec![u32::MAX; s.len()];
-            let mut found: Vec<(u32, M)> = Vec::new();
-            for (k, &key) in keys.iter().enumerate() {
-                for &i in ix.holding_at(key) {
-                    let j = &mut slot[i as usize];
-                    if *j == u32::MAX {
-                        *j = found.len() as u32;
-                        found.push((i, M::empty(words)));
-                    }
-                    found[*j as usize].1.set(k);
-                }
-            }
-            found.sort_unstable_by_key(|(i, _)| *i);
-            found
+            ix.truth_masks(&keys, words)
         }
         None => (0..s.len())
             .filter_map(|i| {
