@@ -56,12 +56,14 @@ enum Conflicts<M> {
     /// Positions grouped into conflict classes: states with the same WS action and allow(q)
     /// are interchangeable, and so are types whose conflicts are the same. Per word k of the
     /// positions, the classes present there with their bits: `entries[off[k]..off[k+1]]`;
-    /// `conflict[t * classes + u]`.
+    /// the classes that class t conflicts with, as a bitmask of `rw` words:
+    /// `rows[t * rw..(t + 1) * rw]`.
     Types {
         classes: usize,
         off: Vec<u32>,
         entries: Vec<(u32, u64)>,
-        conflict: Vec<bool>,
+        rows: Vec<u64>,
+        rw: usize,
     },
     /// Per position, the positions it conflicts with.
     Rows(Vec<M>),
@@ -232,18 +234,23 @@ impl<'a, M: Mask> Search<'a, M> {
         let mut narrowed: Option<Vec<u32>> = None;
         // (score, position in self.sensors)
         let mut found: Vec<(u64, u32)> = Vec::new();
-        let mut b_counts: Vec<u64> = Vec::new();
+        // Per class: the states of b in it, then the states of b it conflicts with.
+        let mut across: Vec<u64> = Vec::new();
         if let Conflicts::Types {
             classes,
             off,
             entries,
-            ..
+            rows,
+            rw,
         } = &self.conflicts
         {
-            b_counts = vec![0; *classes];
+            let mut b_counts = vec![0; *classes];
             count_classes(off, entries, lo, bw, |k| bw[k], &mut b_counts);
+            across = (0..*classes)
+                .map(|t| sum_over(&rows[t * rw..(t + 1) * rw], &b_counts))
+                .collect();
         }
-        let mut t_counts = vec![0u64; b_counts.len()];
+        let mut t_counts = vec![0u64; across.len()];
         for (x, &s) in cands.iter().enumerate() {
             let (_, t, en) = &self.sensors[s as usize];
             let tw = &t.words()[lo..hi];
@@ -272,8 +279,8 @@ impl<'a, M: Mask> Search<'a, M> {
             }
             let score = match &self.conflicts {
                 Conflicts::Unused => c.min(nb - c) as u64,
-                Conflicts::Types { conflict, .. } => {
-                    separated_by_types(conflict, &t_counts, &b_counts)
+                Conflicts::Types { rows, rw, .. } => {
+                    separated_by_types(rows, *rw, &across, &t_counts)
                 }
                 Conflicts::Rows(rows) => {
                     let (tt, ff) = (b.and(t), b.andnot(t));
@@ -348,7 +355,8 @@ impl<'a, M: Mask> Search<'a, M> {
                 classes,
                 off,
                 entries,
-                conflict,
+                rows,
+                rw,
             } => {
                 // States of one class do not conflict (no class conflicts with itself here),
                 // and two classes conflict alike, so the greedy clique over positions takes at
@@ -367,13 +375,16 @@ impl<'a, M: Mask> Search<'a, M> {
                     }
                 }
                 firsts.sort_unstable();
-                let mut clique: Vec<usize> = Vec::new();
+                let mut clique = vec![0u64; *rw];
+                let mut size = 0;
                 for (_, t) in firsts {
-                    if clique.iter().all(|&u| conflict[t * classes + u]) {
-                        clique.push(t);
+                    let row = &rows[t * rw..(t + 1) * rw];
+                    if clique.iter().zip(row).all(|(c, r)| c & !r == 0) {
+                        clique[t / 64] |= 1 << (t % 64);
+                        size += 1;
                     }
                 }
-                clique.len()
+                size
             }
             Conflicts::Rows(rows) => {
                 let mut clique: Vec<usize> = Vec::new();
@@ -622,24 +633,31 @@ fn count_classes(
     }
 }
 
-/// Conflicting pairs between the true part (`t_counts` states per type) and the false part
-/// (`b_counts - t_counts`).
-fn separated_by_types(conflict: &[bool], t_counts: &[u64], b_counts: &[u64]) -> u64 {
-    let ty = t_counts.len();
+/// Conflicting pairs between the true part (`t_counts` states per class) and the false part,
+/// given per class the states of the node it conflicts with (`across`):
+/// Σ_t |T ∩ C_t| · (across_t − Σ_{u ~ t} |T ∩ C_u|).
+fn separated_by_types(rows: &[u64], rw: usize, across: &[u64], t_counts: &[u64]) -> u64 {
     let mut sep = 0u64;
-    for (i, &ct) in t_counts.iter().enumerate() {
-        if ct == 0 {
-            continue;
+    for (t, &ct) in t_counts.iter().enumerate() {
+        if ct != 0 {
+            sep += ct * (across[t] - sum_over(&rows[t * rw..(t + 1) * rw], t_counts));
         }
-        let across: u64 = conflict[i * ty..(i + 1) * ty]
-            .iter()
-            .zip(b_counts.iter().zip(t_counts))
-            .filter(|(&c, _)| c)
-            .map(|(_, (&bc, &tc))| bc - tc)
-            .sum();
-        sep += ct * across;
     }
     sep
+}
+
+/// Σ counts[u] over the bits u of `set`.
+#[inline]
+fn sum_over(set: &[u64], counts: &[u64]) -> u64 {
+    let mut sum = 0;
+    for (w, &bits) in set.iter().enumerate() {
+        let mut bits = bits;
+        while bits != 0 {
+            sum += counts[w * 64 + bits.trailing_zeros() as usize];
+            bits &= bits - 1;
+        }
+    }
+    sum
 }
 
 /// A hash of b ∩ t (`with_t`) or b \ t, word by word.
@@ -864,15 +882,21 @@ fn classes<M: Mask>(masks: &[M], conflict: &[bool], words: usize) -> Conflicts<M
         }
         off.push(entries.len() as u32);
     }
-    let conflict = (0..classes)
-        .flat_map(|t| (0..classes).map(move |u| (t, u)))
-        .map(|(t, u)| conflict[rep[t] * ty + rep[u]])
-        .collect();
+    let rw = classes.div_ceil(64);
+    let mut rows = vec![0u64; classes * rw];
+    for t in 0..classes {
+        for u in 0..classes {
+            if conflict[rep[t] * ty + rep[u]] {
+                rows[t * rw + u / 64] |= 1 << (u % 64);
+            }
+        }
+    }
     Conflicts::Types {
         classes,
         off,
         entries,
-        conflict,
+        rows,
+        rw,
     }
 }
 
