@@ -32,21 +32,41 @@ use crate::progress::{ProgressMode, ProgressTables};
 use rustc_hash::FxHashMap;
 use std::rc::Rc;
 
-/// Per action, masks over the positions of the queried belief.
+/// Per action, masks over the positions of the queried belief (actions compacted to those
+/// allowed at some position).
 struct Actions<M> {
     allow: Vec<M>,
     ws: Vec<M>,
     lower: Vec<M>,
-    /// The allowed actions (compact ids) of position k: `list[off[k]..off[k+1]]`.
-    off: Vec<u32>,
-    list: Vec<u32>,
+    /// allow(q) of each position, `tw` words each.
+    rows: Vec<u64>,
+    tw: usize,
+    /// The compact id of each action allowed somewhere.
+    compact: Vec<u32>,
 }
 
 impl<M> Actions<M> {
+    /// The allowed actions (compact ids, by increasing action) of position k.
     #[inline]
-    fn of(&self, k: usize) -> &[u32] {
-        &self.list[self.off[k] as usize..self.off[k + 1] as usize]
+    fn of(&self, k: usize) -> impl Iterator<Item = u32> + '_ {
+        self.rows[k * self.tw..(k + 1) * self.tw]
+            .iter()
+            .enumerate()
+            .flat_map(|(w, &row)| bits(row).map(move |b| w * 64 + b))
+            .map(|a| self.compact[a])
     }
+}
+
+/// The set bits of a word, in increasing order.
+#[inline]
+fn bits(mut w: u64) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (w != 0).then(|| {
+            let b = w.trailing_zeros() as usize;
+            w &= w - 1;
+            b
+        })
+    })
 }
 
 /// The paper's conflict relation over the positions (see the module docs).
@@ -141,18 +161,22 @@ impl<'a, M: Mask> Search<'a, M> {
         let words = n.div_ceil(64);
         let mut bad = M::empty(words);
         let mut notwin = M::empty(words);
+        // WS(q) of each position (u32::MAX where undefined).
+        let mut ws = Vec::with_capacity(n);
         // A state outside Win₁ stays in some part of any split, and no part holding it is in
         // Reach (in every mode): such beliefs are unsolvable at once.
         for (i, &q) in states.iter().enumerate() {
+            let a = tables.ws(q);
+            ws.push(a.unwrap_or(u32::MAX));
             if !tables.is_winning(q) {
                 notwin.set(i);
             }
-            if !tables.is_winning(q) || tables.ws(q).is_none() {
+            if !tables.is_winning(q) || a.is_none() {
                 bad.set(i);
             }
         }
         let with_lower = matches!(mode, ProgressMode::Rank | ProgressMode::Greedy);
-        let acts = actions(tables, states, words, with_lower);
+        let acts = actions(tables, states, &ws, words, with_lower);
         let conflicts = if mode == ProgressMode::Paper {
             conflicts(tables, states, &bad, words)
         } else {
@@ -190,8 +214,6 @@ impl<'a, M: Mask> Search<'a, M> {
         allowed.clear();
         allowed.extend(
             acts.of(b.first())
-                .iter()
-                .copied()
                 .filter(|&a| subset_in(bw, &acts.allow[a as usize].words()[lo..hi])),
         );
         match self.mode {
@@ -707,21 +729,24 @@ fn is_covered<M: Mask>(b: &[u64], lo: usize, parts: &[M], which: &[u32]) -> bool
     })
 }
 
-/// The per-action masks over the positions of `states` (actions compacted to those allowed
-/// at some position); the LOWER masks only `with_lower` (the paper's and the fixed mode do not
-/// read them), otherwise they stay empty.
+/// The per-action masks over the positions of `states` (whose WS actions are `ws`, u32::MAX
+/// where undefined); the LOWER masks only `with_lower` (the paper's and the fixed mode do not
+/// read them), otherwise they stay empty. A mask word is gathered from the rows of its 64
+/// positions, one action at a time: O(|actions allowed somewhere| · |states|) steps without a
+/// branch, where setting bits per (state, action) mispredicts at every state.
 fn actions<M: Mask>(
     tables: &ProgressTables,
     states: &[u32],
+    ws: &[u32],
     words: usize,
     with_lower: bool,
 ) -> Actions<M> {
     // The rows first, in a loop of independent reads: the tables are large and a belief's
     // states are spread over them, so the reads overlap only when nothing else waits on them.
     let tw = tables.words();
-    let mut allow_rows = Vec::with_capacity(states.len() * tw);
+    let mut rows = Vec::with_capacity(states.len() * tw);
     for &q in states {
-        allow_rows.extend_from_slice(tables.allow_row(q));
+        rows.extend_from_slice(tables.allow_row(q));
     }
     let mut lower_rows = Vec::new();
     if with_lower {
@@ -730,55 +755,53 @@ fn actions<M: Mask>(
             lower_rows.extend_from_slice(tables.lower_row(q));
         }
     }
-    // Compact id of each action, u32::MAX while not met.
+    let mut any = vec![0u64; tw];
+    for row in rows.chunks_exact(tw) {
+        any.iter_mut().zip(row).for_each(|(x, &r)| *x |= r);
+    }
     let mut compact = vec![u32::MAX; tw * 64];
+    let mut ids = Vec::new();
+    for (w, &x) in any.iter().enumerate() {
+        for b in bits(x) {
+            compact[w * 64 + b] = ids.len() as u32;
+            ids.push((w * 64 + b) as u32);
+        }
+    }
+    let n = states.len();
+    let bit =
+        |rows: &[u64], k: usize, a: u32| (rows[k * tw + a as usize / 64] >> (a % 64)) & 1 == 1;
     let mut acts = Actions {
-        allow: Vec::new(),
-        ws: Vec::new(),
-        lower: Vec::new(),
-        off: Vec::with_capacity(states.len() + 1),
-        list: Vec::new(),
+        allow: Vec::with_capacity(ids.len()),
+        ws: Vec::with_capacity(ids.len()),
+        lower: Vec::with_capacity(ids.len()),
+        rows: Vec::new(),
+        tw,
+        compact,
     };
-    acts.off.push(0);
-    for k in 0..states.len() {
-        let row = &allow_rows[k * tw..(k + 1) * tw];
-        for (w, &row) in row.iter().enumerate() {
-            let lower = if with_lower {
-                lower_rows[k * tw + w]
-            } else {
-                0
-            };
-            let mut bits = row;
-            while bits != 0 {
-                let bit = bits.trailing_zeros();
-                bits &= bits - 1;
-                let a = w as u32 * 64 + bit;
-                let c = &mut compact[a as usize];
-                if *c == u32::MAX {
-                    *c = acts.allow.len() as u32;
-                    acts.allow.push(M::empty(words));
-                    acts.ws.push(M::empty(words));
-                    acts.lower.push(M::empty(words));
-                }
-                let c = *c;
-                acts.allow[c as usize].set(k);
-                if (lower >> bit) & 1 == 1 {
-                    acts.lower[c as usize].set(k);
-                }
-                acts.list.push(c);
-            }
-        }
-        acts.off.push(acts.list.len() as u32);
+    for &a in &ids {
+        acts.allow.push(gather(n, words, |k| bit(&rows, k, a)));
+        // A WS action allowed at no position is allowed on no belief: it needs no mask, and a
+        // position without one is covered by no union of WS masks.
+        acts.ws.push(gather(n, words, |k| ws[k] == a));
+        acts.lower.push(if with_lower {
+            gather(n, words, |k| bit(&lower_rows, k, a))
+        } else {
+            M::empty(words)
+        });
     }
-    // A WS action allowed at no position is allowed on no belief: it needs no mask, and a
-    // position without one is covered by no union of WS masks.
-    for (k, &q) in states.iter().enumerate() {
-        let c = tables.ws(q).map_or(u32::MAX, |a| compact[a as usize]);
-        if c != u32::MAX {
-            acts.ws[c as usize].set(k);
-        }
-    }
+    acts.rows = rows;
     acts
+}
+
+/// The mask of the positions k < n where `f(k)`, a word at a time.
+#[inline]
+fn gather<M: Mask>(n: usize, words: usize, f: impl Fn(usize) -> bool) -> M {
+    let mut m = M::empty(words);
+    for (x, start) in m.words_mut().iter_mut().zip((0..n).step_by(64)) {
+        let end = (start + 64).min(n);
+        *x = (start..end).fold(0u64, |acc, k| acc | (f(k) as u64) << (k - start));
+    }
+    m
 }
 
 /// The paper's conflict relation over the positions outside `bad` (see the module docs).
