@@ -178,7 +178,7 @@ impl<'a, M: Mask> Search<'a, M> {
         let with_lower = matches!(mode, ProgressMode::Rank | ProgressMode::Greedy);
         let acts = actions(tables, states, &ws, words, with_lower);
         let conflicts = if mode == ProgressMode::Paper {
-            conflicts(tables, states, &bad, words)
+            conflicts(tables, states, &acts, &ws, &bad, words)
         } else {
             Conflicts::Unused
         };
@@ -804,47 +804,40 @@ fn gather<M: Mask>(n: usize, words: usize, f: impl Fn(usize) -> bool) -> M {
     m
 }
 
-/// The paper's conflict relation over the positions outside `bad` (see the module docs).
+/// The paper's conflict relation over the positions outside `bad` (see the module docs),
+/// given the belief's per-action masks and WS actions.
 fn conflicts<M: Mask>(
     tables: &ProgressTables,
     states: &[u32],
+    acts: &Actions<M>,
+    ws: &[u32],
     bad: &M,
     words: usize,
 ) -> Conflicts<M> {
     let n = states.len();
     let allows = |q: u32, a: u32| (tables.allow_row(q)[a as usize / 64] >> (a % 64)) & 1 == 1;
-    let mut types: FxHashMap<(u32, &[u64]), usize> = FxHashMap::default();
-    let mut reps: Vec<u32> = Vec::new();
-    let mut masks: Vec<M> = Vec::new();
     // Tiny beliefs keep the per-state rows: building the classes costs more than it saves.
     let max_types = if n <= 32 {
         0
     } else {
         ((n * words) as f64).sqrt() as usize + 1
     };
-    let mut too_many = false;
-    for (k, &q) in states.iter().enumerate() {
-        let Some(a) = tables.ws(q).filter(|_| !bad.contains(k)) else {
-            continue;
-        };
-        let t = *types.entry((a, tables.allow_row(q))).or_insert_with(|| {
-            reps.push(q);
-            masks.push(M::empty(words));
-            masks.len() - 1
-        });
-        masks[t].set(k);
-        if masks.len() > max_types {
-            too_many = true;
-            break;
-        }
-    }
-    if !too_many {
-        let ty = reps.len();
-        let ws = |q: u32| tables.ws(q).unwrap_or(0);
+    if let Some(masks) = types(acts, ws, &full::<M>(n).andnot(bad), max_types) {
+        let ty = masks.len();
+        // Any state of a type stands for it: (WS(q), allow(q)) of its first position.
+        let tw = acts.tw;
+        let reps: Vec<(u32, &[u64])> = masks
+            .iter()
+            .map(|m| {
+                let k = m.first();
+                (ws[k], &acts.rows[k * tw..(k + 1) * tw])
+            })
+            .collect();
+        let has = |row: &[u64], a: u32| (row[a as usize / 64] >> (a % 64)) & 1 == 1;
         let mut conflict = vec![false; ty * ty];
-        for (t, &p) in reps.iter().enumerate() {
-            for (u, &r) in reps.iter().enumerate() {
-                conflict[t * ty + u] = !allows(r, ws(p)) || !allows(p, ws(r));
+        for (t, &(wt, rt)) in reps.iter().enumerate() {
+            for (u, &(wu, ru)) in reps.iter().enumerate() {
+                conflict[t * ty + u] = !has(ru, wt) || !has(rt, wu);
             }
         }
         // The clique bound by types assumes that no type conflicts with itself (WS(q) is
@@ -866,6 +859,60 @@ fn conflicts<M: Mask>(
         }
     }
     Conflicts::Rows(rows)
+}
+
+/// The types of the positions of `good` (the same allow(q) and the same WS(q)) as masks, by
+/// refining `good` with each action's ALLOW mask and then by WS action: O(types · words) per
+/// action instead of hashing every state's row; `None` past `max_types` types.
+fn types<M: Mask>(acts: &Actions<M>, ws: &[u32], good: &M, max_types: usize) -> Option<Vec<M>> {
+    let mut parts: Vec<M> = Vec::new();
+    if !good.is_empty() {
+        parts.push(good.clone());
+    }
+    let split = |parts: Vec<M>, by: &M| -> Vec<M> {
+        let mut next = Vec::with_capacity(parts.len() * 2);
+        for p in parts {
+            let (i, o) = (p.and(by), p.andnot(by));
+            next.extend([i, o].into_iter().filter(|m| !m.is_empty()));
+        }
+        next
+    };
+    for allow in &acts.allow {
+        parts = split(parts, allow);
+        if parts.len() > max_types {
+            return None;
+        }
+    }
+    // Within a part all states allow the same actions; split it by WS action (a WS action
+    // allowed nowhere on the belief has no mask: its states are grouped one by one).
+    let mut types = Vec::new();
+    for p in parts {
+        let mut rest = p.clone();
+        for w in &acts.ws {
+            let t = p.and(w);
+            if !t.is_empty() {
+                rest = rest.andnot(&t);
+                types.push(t);
+            }
+        }
+        let mut others: Vec<(u32, M)> = Vec::new();
+        rest.for_each(|k| {
+            match others.iter_mut().find(|(a, _)| *a == ws[k]) {
+                Some((_, m)) => m.set(k),
+                None => {
+                    let mut m = M::empty(p.words().len());
+                    m.set(k);
+                    others.push((ws[k], m));
+                }
+            }
+            true
+        });
+        types.extend(others.into_iter().map(|(_, m)| m));
+        if types.len() > max_types {
+            return None;
+        }
+    }
+    Some(types)
 }
 
 /// Types merged into conflict classes (types with the same conflict row), as per-word
@@ -962,7 +1009,9 @@ fn sensors<M: Mask>(
     };
     // Sensors enabled alike that cut alike (or into complementary parts) are one: the first
     // by index is kept. A cut is named by its part holding the first enabled position.
-    let mut kept: FxHashMap<u64, Vec<usize>> = FxHashMap::default();
+    // Per hash, the last sensor kept with it; per sensor kept, the one before with its hash.
+    let mut kept: FxHashMap<u64, u32> = FxHashMap::default();
+    let mut before: Vec<u32> = Vec::new();
     let mut out: Vec<(u32, M, Option<M>)> = Vec::new();
     for (i, t) in truth {
         let en = s.sensors[i as usize].enabled.as_ref().and_then(|m| {
@@ -975,29 +1024,36 @@ fn sensors<M: Mask>(
             // Enabled on the whole belief is enabled everywhere, as far as the query goes.
             (en != root).then_some(en)
         });
-        let e = en.as_ref().unwrap_or(&root);
+        let (e, size, first) = match &en {
+            Some(en) => (en, en.count(), en.first()),
+            None => (&root, n, 0),
+        };
         let c = t.and_count(e);
-        if c == 0 || c == e.count() {
+        if c == 0 || c == size {
             continue; // cuts no sub-belief it is enabled on
         }
-        let key_true = t.contains(e.first());
+        let key_true = t.contains(first);
         let h = key_hash(e.words(), t.words(), key_true)
             ^ en.as_ref()
                 .map_or(0, |m| key_hash(m.words(), m.words(), true).rotate_left(17));
-        let same = kept.entry(h).or_default();
-        let dup = same.iter().any(|&o| {
-            let (_, t2, en2) = &out[o];
-            *en2 == en
+        let last = kept.get(&h).copied().unwrap_or(u32::MAX);
+        let mut o = last;
+        let mut dup = false;
+        while o != u32::MAX && !dup {
+            let (_, t2, en2) = &out[o as usize];
+            dup = *en2 == en
                 && same_key(
                     e.words(),
                     t.words(),
                     key_true,
                     t2.words(),
-                    t2.contains(e.first()),
-                )
-        });
+                    t2.contains(first),
+                );
+            o = before[o as usize];
+        }
         if !dup {
-            same.push(out.len());
+            kept.insert(h, out.len() as u32);
+            before.push(last);
             out.push((i, t, en));
         }
     }
