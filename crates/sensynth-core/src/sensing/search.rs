@@ -822,7 +822,7 @@ fn conflicts<M: Mask>(
     } else {
         ((n * words) as f64).sqrt() as usize + 1
     };
-    if let Some(masks) = types(acts, ws, &full::<M>(n).andnot(bad), max_types) {
+    if let Some(masks) = types(acts, &full::<M>(n).andnot(bad), max_types) {
         let ty = masks.len();
         // Any state of a type stands for it: (WS(q), allow(q)) of its first position.
         let tw = acts.tw;
@@ -863,8 +863,9 @@ fn conflicts<M: Mask>(
 
 /// The types of the positions of `good` (the same allow(q) and the same WS(q)) as masks, by
 /// refining `good` with each action's ALLOW mask and then by WS action: O(types · words) per
-/// action instead of hashing every state's row; `None` past `max_types` types.
-fn types<M: Mask>(acts: &Actions<M>, ws: &[u32], good: &M, max_types: usize) -> Option<Vec<M>> {
+/// action instead of hashing every state's row; `None` past `max_types` types, or when the
+/// WS action of a state is allowed nowhere on the belief.
+fn types<M: Mask>(acts: &Actions<M>, good: &M, max_types: usize) -> Option<Vec<M>> {
     let mut parts: Vec<M> = Vec::new();
     if !good.is_empty() {
         parts.push(good.clone());
@@ -883,8 +884,9 @@ fn types<M: Mask>(acts: &Actions<M>, ws: &[u32], good: &M, max_types: usize) -> 
             return None;
         }
     }
-    // Within a part all states allow the same actions; split it by WS action (a WS action
-    // allowed nowhere on the belief has no mask: its states are grouped one by one).
+    // Within a part all states allow the same actions; split it by WS action. A state whose
+    // WS action is allowed nowhere on the belief (not at the state itself either: its type
+    // would conflict with itself) is in no WS mask, and the caller uses the rows then.
     let mut types = Vec::new();
     for p in parts {
         let mut rest = p.clone();
@@ -895,20 +897,7 @@ fn types<M: Mask>(acts: &Actions<M>, ws: &[u32], good: &M, max_types: usize) -> 
                 types.push(t);
             }
         }
-        let mut others: Vec<(u32, M)> = Vec::new();
-        rest.for_each(|k| {
-            match others.iter_mut().find(|(a, _)| *a == ws[k]) {
-                Some((_, m)) => m.set(k),
-                None => {
-                    let mut m = M::empty(p.words().len());
-                    m.set(k);
-                    others.push((ws[k], m));
-                }
-            }
-            true
-        });
-        types.extend(others.into_iter().map(|(_, m)| m));
-        if types.len() > max_types {
+        if !rest.is_empty() || types.len() > max_types {
             return None;
         }
     }
