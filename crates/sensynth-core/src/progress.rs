@@ -173,6 +173,14 @@ impl ProgressTables {
 
     /// The support of f_P(B) (the distribution is uniform over it), or None where undefined.
     pub fn support(&self, belief: &[u32], mode: ProgressMode) -> Option<Vec<u32>> {
+        if self.words == 1 && mode == ProgressMode::Paper {
+            return self.paper_support_one_word(belief);
+        }
+        self.support_by_rows(belief, mode)
+    }
+
+    /// [`ProgressTables::support`] by the definitions, for any number of actions.
+    fn support_by_rows(&self, belief: &[u32], mode: ProgressMode) -> Option<Vec<u32>> {
         if belief.is_empty() || belief.iter().any(|&q| !self.is_winning(q)) {
             return None;
         }
@@ -226,6 +234,22 @@ impl ProgressTables {
     }
 }
 
+impl ProgressTables {
+    /// [`ProgressTables::support`] in the paper's mode with at most 64 system actions, in one
+    /// pass over the belief: B ⊆ Win₁, every WS(q) defined, and ∪ WS(q) ⊆ allow(B). The
+    /// belief's rows are spread over large tables, so one pass of independent reads is what
+    /// this costs (a decision evaluates it at every step).
+    fn paper_support_one_word(&self, belief: &[u32]) -> Option<Vec<u32>> {
+        let (mut allow, mut progress) = (u64::MAX, 0u64);
+        for &q in belief {
+            let a = self.ws(q).filter(|_| self.is_winning(q))?;
+            allow &= self.allow[q as usize];
+            progress |= 1 << a;
+        }
+        (!belief.is_empty() && progress & !allow == 0).then(|| bits_to_ids(&[progress]))
+    }
+}
+
 fn bits_to_ids(words: &[u64]) -> Vec<u32> {
     let mut v = Vec::new();
     for (i, &w) in words.iter().enumerate() {
@@ -236,4 +260,38 @@ fn bits_to_ids(words: &[u64]) -> Vec<u32> {
         }
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::game::Player;
+    use crate::solve::solve_buchi;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The one-pass support of the paper's mode is the support of the definitions, on random
+    /// beliefs of random solved games (states outside Win₁ included).
+    #[test]
+    fn the_paper_support_in_one_pass_is_the_definition() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut defined = 0;
+        for round in 0..300 {
+            let g = crate::testing::random_observed_game(&mut rng, 3 + round % 12, 0.6, 0..2, 3);
+            let sol = solve_buchi(&g);
+            let tables = ProgressTables::new(&sol);
+            assert_eq!(tables.words(), 1);
+            let sys: Vec<u32> = (0..g.num_states() as u32)
+                .filter(|&q| g.owner(q) == Player::System)
+                .collect();
+            for _ in 0..20 {
+                let p = rng.random_range(0.1..1.0);
+                let b: Vec<u32> = sys.iter().copied().filter(|_| rng.random_bool(p)).collect();
+                let want = tables.support_by_rows(&b, ProgressMode::Paper);
+                defined += want.is_some() as usize;
+                assert_eq!(tables.support(&b, ProgressMode::Paper), want, "{b:?}");
+            }
+        }
+        assert!(defined > 500, "{defined}");
+    }
 }
