@@ -158,7 +158,7 @@ pub(crate) fn enable_key(s: &Sensors, q: u32) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::super::mask::{Small, Wide};
+    use super::super::mask::{Inline, Wide};
     use super::*;
     use crate::game::Sensor;
     use crate::StateSet;
@@ -234,7 +234,8 @@ mod tests {
     fn truth_masks_by_table_and_by_slots_agree_with_the_sensors() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for _ in 0..300 {
-            check_truth_masks::<Small>(&mut rng, 128);
+            check_truth_masks::<Inline<2>>(&mut rng, 128);
+            check_truth_masks::<Inline<4>>(&mut rng, 256);
             check_truth_masks::<Wide>(&mut rng, 300);
         }
     }

@@ -1,5 +1,5 @@
-//! Sets of positions in a queried belief: two inline words up to 128 states, boxed words past
-//! it.
+//! Sets of positions in a queried belief: inline words up to 1024 states (2, 4, 8 or 16 words,
+//! the fewest that hold the belief), boxed words past it.
 //!
 //! Every operation is word-parallel over slices (so bounds checks vanish and short loops
 //! unroll); the ones a search node runs (`and_count`, `intersects`, `range`)
@@ -101,18 +101,20 @@ pub(crate) fn and_count_in(a: &[u64], b: &[u64]) -> usize {
         .sum()
 }
 
-/// Up to 128 positions.
+/// Up to 64·W positions, inline (a memo key or a split costs no allocation).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
-pub(crate) struct Small([u64; 2]);
+pub(crate) struct Inline<const W: usize>([u64; W]);
 
-impl Mask for Small {
+impl<const W: usize> Mask for Inline<W> {
     #[inline]
     fn empty(_: usize) -> Self {
-        Small([0; 2])
+        Inline([0; W])
     }
     #[inline]
     fn from_words(words: &[u64]) -> Self {
-        Small([words[0], words[1]])
+        let mut m = [0; W];
+        m.copy_from_slice(&words[..W]);
+        Inline(m)
     }
     #[inline]
     fn words(&self) -> &[u64] {
@@ -124,7 +126,7 @@ impl Mask for Small {
     }
 }
 
-impl Borrow<[u64]> for Small {
+impl<const W: usize> Borrow<[u64]> for Inline<W> {
     #[inline]
     fn borrow(&self) -> &[u64] {
         &self.0

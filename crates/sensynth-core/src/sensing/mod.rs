@@ -39,7 +39,7 @@ mod search;
 use crate::game::Game;
 use crate::progress::{ProgressMode, ProgressTables};
 use index::SensorIndex;
-use mask::{Small, Wide};
+use mask::{Inline, Wide};
 use rustc_hash::FxHashMap;
 use search::Search;
 use std::sync::Arc;
@@ -159,10 +159,18 @@ impl SensingStrategy {
         let index = self.index(game);
         let index = index.as_deref();
         let (mode, budget) = (self.mode, self.node_budget);
-        let (ans, visited) = if belief.len() <= 128 {
-            Search::<Small>::new(game, tables, index, mode, belief, budget).run(&mut self.cache)
-        } else {
-            Search::<Wide>::new(game, tables, index, mode, belief, budget).run(&mut self.cache)
+        let cache = &mut self.cache;
+        let (ans, visited) = match belief.len() {
+            ..=128 => {
+                Search::<Inline<2>>::new(game, tables, index, mode, belief, budget).run(cache)
+            }
+            ..=256 => {
+                Search::<Inline<4>>::new(game, tables, index, mode, belief, budget).run(cache)
+            }
+            ..=512 => {
+                Search::<Inline<8>>::new(game, tables, index, mode, belief, budget).run(cache)
+            }
+            _ => Search::<Wide>::new(game, tables, index, mode, belief, budget).run(cache),
         };
         self.total_visited += visited;
         ans
