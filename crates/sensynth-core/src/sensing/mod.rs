@@ -161,13 +161,13 @@ impl SensingStrategy {
         let (mode, budget) = (self.mode, self.node_budget);
         let cache = &mut self.cache;
         let (ans, visited) = match belief.len() {
-            ..=128 => {
+            0..=128 => {
                 Search::<Inline<2>>::new(game, tables, index, mode, belief, budget).run(cache)
             }
-            ..=256 => {
+            129..=256 => {
                 Search::<Inline<4>>::new(game, tables, index, mode, belief, budget).run(cache)
             }
-            ..=512 => {
+            257..=512 => {
                 Search::<Inline<8>>::new(game, tables, index, mode, belief, budget).run(cache)
             }
             _ => Search::<Wide>::new(game, tables, index, mode, belief, budget).run(cache),
