@@ -28,8 +28,10 @@
 //! paper's mode iff B ⊆ Win₁ and every WS(q) lies in allow(B), and allow(B) is the set of
 //! actions whose mask holds B), and the paper's conflict relation is counted by classes of
 //! interchangeable states; the sensors that hold somewhere on the belief are found through
-//! the transposed sensor truth (module `index`). See module `search` for the details and
-//! docs/algorithms.md for the measurements.
+//! the transposed sensor truth (module `index`). A node met at the frontier of a deepening
+//! pass gets its lower bound and its ordered splits only if a deeper pass expands it. Masks
+//! are inline words up to 512 states (no allocation per node). See module `search` for the
+//! details and docs/algorithms.md for the measurements.
 
 mod cache;
 mod index;

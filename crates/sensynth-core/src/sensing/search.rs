@@ -21,6 +21,17 @@
 //! - the sensors' truth and enabled masks, found through the transposed sensor index
 //!   ([`super::index`]) when the game has one.
 //!
+//! Building these reads each state's rows once, in loops of independent reads (a belief's
+//! states are spread over tables of millions of rows, so the reads overlap only when nothing
+//! waits on them); the action masks are gathered a word at a time, and the types are found by
+//! refining the belief with the ALLOW masks, then the WS masks, without hashing a state.
+//!
+//! The search does per node only what the answer needs. A node first met at the frontier of a
+//! deepening pass (limit 0: most nodes) is tested for Reach and for having a split at all,
+//! which decides "unsolvable" against "at least 1"; its lower bound and its plan (the scores,
+//! order and duplicates of its splits) are made only if a deeper pass reaches it. Both are
+//! functions of the node alone, so making them later changes nothing that is visited.
+//!
 //! The results (depths, sensors, the nodes visited, hence the budget's verdicts) are those of
 //! the direct definitions: the same nodes are visited in the same order.
 
@@ -1056,4 +1067,79 @@ fn full<M: Mask>(n: usize) -> M {
         m.set(i);
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::mask::{Inline, Wide};
+    use super::*;
+    use crate::game::Player;
+    use crate::solve::solve_buchi;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    type Outcome = (SensingAnswer, u64, Vec<(Box<[u32]>, Entry)>);
+
+    /// One query's answer, nodes visited and exported strategy tree, on masks `M`.
+    fn query<M: Mask>(
+        game: &Game,
+        tables: &ProgressTables,
+        index: Option<&SensorIndex>,
+        mode: ProgressMode,
+        states: &[u32],
+        budget: u64,
+    ) -> Outcome {
+        let mut out = FxHashMap::default();
+        let (ans, visited) =
+            Search::<M>::new(game, tables, index, mode, states, budget).run(&mut out);
+        let mut tree: Vec<_> = out.into_iter().collect();
+        tree.sort_unstable_by(|x, y| x.0.cmp(&y.0));
+        (ans, visited, tree)
+    }
+
+    /// The search decides alike on every mask representation, with the sensor index and
+    /// without it: the same answers, nodes visited (so budget verdicts) and strategy trees.
+    #[test]
+    fn answers_do_not_depend_on_the_masks_or_the_index() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let (mut sensed, mut over) = (0, 0);
+        for round in 0..150 {
+            let n = 10 + (round * 7) % 110;
+            let g = crate::testing::random_observed_game(&mut rng, n, 0.5, 2..12, 3);
+            let sol = solve_buchi(&g);
+            let tables = ProgressTables::new(&sol);
+            let index = SensorIndex::build(&g.sensors).expect("small");
+            let sys: Vec<u32> = (0..n as u32)
+                .filter(|&q| g.owner(q) == Player::System)
+                .collect();
+            for mode in [
+                ProgressMode::Paper,
+                ProgressMode::Rank,
+                ProgressMode::Greedy,
+                ProgressMode::Fixed,
+            ] {
+                for _ in 0..4 {
+                    let p = rng.random_range(0.3..1.0);
+                    let b: Vec<u32> = sys.iter().copied().filter(|_| rng.random_bool(p)).collect();
+                    if b.is_empty() {
+                        continue;
+                    }
+                    let budget = [3, 40, 100_000][rng.random_range(0..3)];
+                    let want = query::<Wide>(&g, &tables, Some(&index), mode, &b, budget);
+                    sensed += matches!(want.0, SensingAnswer::Sense { .. }) as usize;
+                    over += matches!(want.0, SensingAnswer::OverBudget { .. }) as usize;
+                    let others = [
+                        query::<Inline<2>>(&g, &tables, Some(&index), mode, &b, budget),
+                        query::<Inline<4>>(&g, &tables, Some(&index), mode, &b, budget),
+                        query::<Inline<8>>(&g, &tables, None, mode, &b, budget),
+                        query::<Wide>(&g, &tables, None, mode, &b, budget),
+                    ];
+                    for got in others {
+                        assert_eq!(got, want, "{mode:?} {b:?}");
+                    }
+                }
+            }
+        }
+        assert!(sensed > 100 && over > 20, "{sensed} {over}");
+    }
 }
