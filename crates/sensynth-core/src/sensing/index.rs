@@ -76,9 +76,12 @@ impl SensorIndex {
 
     /// The truth masks over the positions of a query (whose truth keys are `keys`) of the
     /// sensors that hold at some position, in index order (`words`: the query's words).
+    /// The table of [`SensorIndex::truth_direct`] is cleared and scanned whole, so it is used
+    /// when it is not much larger than the (state, sensor) pairs to set.
     pub(crate) fn truth_masks<M: Mask>(&self, keys: &[usize], words: usize) -> Vec<(u32, M)> {
-        let num = self.origin.1;
-        if num.saturating_mul(M::empty(words).words().len()) <= DIRECT_TRUTH_WORDS {
+        let table = self.origin.1.saturating_mul(M::empty(words).words().len());
+        let pairs: usize = keys.iter().map(|&k| self.holding_at(k).len()).sum();
+        if table <= pairs.saturating_mul(4).saturating_add(DIRECT_TRUTH_WORDS) {
             self.truth_direct(keys, words)
         } else {
             self.truth_slots(keys, words)
@@ -128,9 +131,9 @@ impl SensorIndex {
     }
 }
 
-/// Most words of the per-sensor table of [`SensorIndex::truth_masks`] (512 KiB); past it the
-/// sensors met get a slot each.
-const DIRECT_TRUTH_WORDS: usize = 1 << 16;
+/// Words of the per-sensor table of [`SensorIndex::truth_masks`] always allowed (32 KiB) on
+/// top of four per (state, sensor) pair.
+const DIRECT_TRUTH_WORDS: usize = 1 << 12;
 
 pub(crate) fn origin(s: &Sensors) -> (usize, usize, usize) {
     (s.sensors.as_ptr() as usize, s.len(), s.num_truth_keys)
