@@ -28,8 +28,10 @@
 //! paper's mode iff B ⊆ Win₁ and every WS(q) lies in allow(B), and allow(B) is the set of
 //! actions whose mask holds B), and the paper's conflict relation is counted by classes of
 //! interchangeable states; the sensors that hold somewhere on the belief are found through
-//! the transposed sensor truth (module `index`). See module `search` for the details and
-//! docs/algorithms.md for the measurements.
+//! the transposed sensor truth (module `index`). A node met at the frontier of a deepening
+//! pass gets its lower bound and its ordered splits only if a deeper pass expands it. Masks
+//! are inline words up to 512 states (no allocation per node). See module `search` for the
+//! details and docs/algorithms.md for the measurements.
 
 mod cache;
 mod index;
@@ -39,7 +41,7 @@ mod search;
 use crate::game::Game;
 use crate::progress::{ProgressMode, ProgressTables};
 use index::SensorIndex;
-use mask::{Small, Wide};
+use mask::{Inline, Wide};
 use rustc_hash::FxHashMap;
 use search::Search;
 use std::sync::Arc;
@@ -119,6 +121,28 @@ impl SensingStrategy {
     /// f_S(B) for a belief given as sorted distinct state ids, computing and caching what is
     /// needed.
     pub fn query(&mut self, game: &Game, tables: &ProgressTables, belief: &[u32]) -> SensingAnswer {
+        self.query_checked(game, tables, belief, true)
+    }
+
+    /// [`SensingStrategy::query`] at a belief where f_P is known to be undefined (the
+    /// composite strategy has just evaluated it): the same answer without testing Reach again.
+    pub(crate) fn query_undefined(
+        &mut self,
+        game: &Game,
+        tables: &ProgressTables,
+        belief: &[u32],
+    ) -> SensingAnswer {
+        debug_assert!(!tables.is_defined(belief, self.mode));
+        self.query_checked(game, tables, belief, false)
+    }
+
+    fn query_checked(
+        &mut self,
+        game: &Game,
+        tables: &ProgressTables,
+        belief: &[u32],
+        test_reach: bool,
+    ) -> SensingAnswer {
         match self.cache.get(belief) {
             Some(&Entry::Solved { depth: 0, .. }) => return SensingAnswer::Reach,
             Some(&Entry::Solved {
@@ -131,16 +155,24 @@ impl SensingStrategy {
         if belief.is_empty() {
             return SensingAnswer::Unsolvable;
         }
-        if tables.is_defined(belief, self.mode) {
+        if test_reach && tables.is_defined(belief, self.mode) {
             return SensingAnswer::Reach;
         }
         let index = self.index(game);
         let index = index.as_deref();
         let (mode, budget) = (self.mode, self.node_budget);
-        let (ans, visited) = if belief.len() <= 128 {
-            Search::<Small>::new(game, tables, index, mode, belief, budget).run(&mut self.cache)
-        } else {
-            Search::<Wide>::new(game, tables, index, mode, belief, budget).run(&mut self.cache)
+        let cache = &mut self.cache;
+        let (ans, visited) = match belief.len() {
+            0..=128 => {
+                Search::<Inline<2>>::new(game, tables, index, mode, belief, budget).run(cache)
+            }
+            129..=256 => {
+                Search::<Inline<4>>::new(game, tables, index, mode, belief, budget).run(cache)
+            }
+            257..=512 => {
+                Search::<Inline<8>>::new(game, tables, index, mode, belief, budget).run(cache)
+            }
+            _ => Search::<Wide>::new(game, tables, index, mode, belief, budget).run(cache),
         };
         self.total_visited += visited;
         ans

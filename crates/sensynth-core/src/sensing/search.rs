@@ -21,6 +21,17 @@
 //! - the sensors' truth and enabled masks, found through the transposed sensor index
 //!   ([`super::index`]) when the game has one.
 //!
+//! Building these reads each state's rows once, in loops of independent reads (a belief's
+//! states are spread over tables of millions of rows, so the reads overlap only when nothing
+//! waits on them); the action masks are gathered a word at a time, and the types are found by
+//! refining the belief with the ALLOW masks, then the WS masks, without hashing a state.
+//!
+//! The search does per node only what the answer needs. A node first met at the frontier of a
+//! deepening pass (limit 0: most nodes) is tested for Reach and for having a split at all,
+//! which decides "unsolvable" against "at least 1"; its lower bound and its plan (the scores,
+//! order and duplicates of its splits) are made only if a deeper pass reaches it. Both are
+//! functions of the node alone, so making them later changes nothing that is visited.
+//!
 //! The results (depths, sensors, the nodes visited, hence the budget's verdicts) are those of
 //! the direct definitions: the same nodes are visited in the same order.
 
@@ -32,21 +43,41 @@ use crate::progress::{ProgressMode, ProgressTables};
 use rustc_hash::FxHashMap;
 use std::rc::Rc;
 
-/// Per action, masks over the positions of the queried belief.
+/// Per action, masks over the positions of the queried belief (actions compacted to those
+/// allowed at some position).
 struct Actions<M> {
     allow: Vec<M>,
     ws: Vec<M>,
     lower: Vec<M>,
-    /// The allowed actions (compact ids) of position k: `list[off[k]..off[k+1]]`.
-    off: Vec<u32>,
-    list: Vec<u32>,
+    /// allow(q) of each position, `tw` words each.
+    rows: Vec<u64>,
+    tw: usize,
+    /// The compact id of each action allowed somewhere.
+    compact: Vec<u32>,
 }
 
 impl<M> Actions<M> {
+    /// The allowed actions (compact ids, by increasing action) of position k.
     #[inline]
-    fn of(&self, k: usize) -> &[u32] {
-        &self.list[self.off[k] as usize..self.off[k + 1] as usize]
+    fn of(&self, k: usize) -> impl Iterator<Item = u32> + '_ {
+        self.rows[k * self.tw..(k + 1) * self.tw]
+            .iter()
+            .enumerate()
+            .flat_map(|(w, &row)| bits(row).map(move |b| w * 64 + b))
+            .map(|a| self.compact[a])
     }
+}
+
+/// The set bits of a word, in increasing order.
+#[inline]
+fn bits(mut w: u64) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (w != 0).then(|| {
+            let b = w.trailing_zeros() as usize;
+            w &= w - 1;
+            b
+        })
+    })
 }
 
 /// The paper's conflict relation over the positions (see the module docs).
@@ -56,12 +87,14 @@ enum Conflicts<M> {
     /// Positions grouped into conflict classes: states with the same WS action and allow(q)
     /// are interchangeable, and so are types whose conflicts are the same. Per word k of the
     /// positions, the classes present there with their bits: `entries[off[k]..off[k+1]]`;
-    /// `conflict[t * classes + u]`.
+    /// the classes that class t conflicts with, as a bitmask of `rw` words:
+    /// `rows[t * rw..(t + 1) * rw]`.
     Types {
         classes: usize,
         off: Vec<u32>,
         entries: Vec<(u32, u64)>,
-        conflict: Vec<bool>,
+        rows: Vec<u64>,
+        rw: usize,
     },
     /// Per position, the positions it conflicts with.
     Rows(Vec<M>),
@@ -102,10 +135,27 @@ pub(crate) struct Search<'a, M: Mask> {
     scratch: Vec<u32>,
 }
 
+#[derive(Clone, Copy)]
 enum Found {
     Solved(u32),
     Fail { cutoff: bool },
 }
+
+/// What the memo knows about a node at a depth limit.
+enum Known {
+    /// Enough to answer at this limit.
+    Settled(Found),
+    /// A lower bound within the limit ([`PENDING`]: not computed yet), and the node's plan
+    /// if made.
+    Bound(u32, Option<Rc<Plan>>),
+    /// Nothing: the node was never visited.
+    New,
+}
+
+/// The bound of a node met at a pass's frontier (limit 0) and not expanded: it is in no
+/// Reach, so its depth is at least 1, and [`Search::lower_bound`] is computed only if a
+/// deeper pass reaches it.
+const PENDING: u32 = 0;
 
 struct OverBudget;
 
@@ -122,19 +172,24 @@ impl<'a, M: Mask> Search<'a, M> {
         let words = n.div_ceil(64);
         let mut bad = M::empty(words);
         let mut notwin = M::empty(words);
+        // WS(q) of each position (u32::MAX where undefined).
+        let mut ws = Vec::with_capacity(n);
         // A state outside Win₁ stays in some part of any split, and no part holding it is in
         // Reach (in every mode): such beliefs are unsolvable at once.
         for (i, &q) in states.iter().enumerate() {
+            let a = tables.ws(q);
+            ws.push(a.unwrap_or(u32::MAX));
             if !tables.is_winning(q) {
                 notwin.set(i);
             }
-            if !tables.is_winning(q) || tables.ws(q).is_none() {
+            if !tables.is_winning(q) || a.is_none() {
                 bad.set(i);
             }
         }
-        let acts = actions(tables, states, words);
+        let with_lower = matches!(mode, ProgressMode::Rank | ProgressMode::Greedy);
+        let acts = actions(tables, states, &ws, words, with_lower);
         let conflicts = if mode == ProgressMode::Paper {
-            conflicts(tables, states, &bad, words)
+            conflicts(tables, states, &acts, &ws, &bad, words)
         } else {
             Conflicts::Unused
         };
@@ -170,8 +225,6 @@ impl<'a, M: Mask> Search<'a, M> {
         allowed.clear();
         allowed.extend(
             acts.of(b.first())
-                .iter()
-                .copied()
                 .filter(|&a| subset_in(bw, &acts.allow[a as usize].words()[lo..hi])),
         );
         match self.mode {
@@ -182,6 +235,23 @@ impl<'a, M: Mask> Search<'a, M> {
                 .any(|&a| subset_in(bw, &acts.lower[a as usize].words()[lo..hi])),
             ProgressMode::Fixed => !allowed.is_empty(),
         }
+    }
+
+    /// Does some sensor of `cands` split `b` (cut it into two non-empty parts while enabled on
+    /// all of it)? Exactly when [`Search::plan`] finds a split, without scoring or ordering.
+    fn can_split(&self, b: &M, cands: &[u32]) -> bool {
+        let (lo, hi) = b.range();
+        let bw = &b.words()[lo..hi];
+        let nb = b.count();
+        cands.iter().any(|&s| {
+            let (_, t, en) = &self.sensors[s as usize];
+            let c = and_count_in(bw, &t.words()[lo..hi]);
+            c != 0
+                && c != nb
+                && en
+                    .as_ref()
+                    .is_none_or(|en| subset_in(bw, &en.words()[lo..hi]))
+        })
     }
 
     /// The distinct splits of `b`, most promising first: in the paper's mode by the number of
@@ -197,18 +267,23 @@ impl<'a, M: Mask> Search<'a, M> {
         let mut narrowed: Option<Vec<u32>> = None;
         // (score, position in self.sensors)
         let mut found: Vec<(u64, u32)> = Vec::new();
-        let mut b_counts: Vec<u64> = Vec::new();
+        // Per class: the states of b in it, then the states of b it conflicts with.
+        let mut across: Vec<u64> = Vec::new();
         if let Conflicts::Types {
             classes,
             off,
             entries,
-            ..
+            rows,
+            rw,
         } = &self.conflicts
         {
-            b_counts = vec![0; *classes];
+            let mut b_counts = vec![0; *classes];
             count_classes(off, entries, lo, bw, |k| bw[k], &mut b_counts);
+            across = (0..*classes)
+                .map(|t| sum_over(&rows[t * rw..(t + 1) * rw], &b_counts))
+                .collect();
         }
-        let mut t_counts = vec![0u64; b_counts.len()];
+        let mut t_counts = vec![0u64; across.len()];
         for (x, &s) in cands.iter().enumerate() {
             let (_, t, en) = &self.sensors[s as usize];
             let tw = &t.words()[lo..hi];
@@ -237,8 +312,8 @@ impl<'a, M: Mask> Search<'a, M> {
             }
             let score = match &self.conflicts {
                 Conflicts::Unused => c.min(nb - c) as u64,
-                Conflicts::Types { conflict, .. } => {
-                    separated_by_types(conflict, &t_counts, &b_counts)
+                Conflicts::Types { rows, rw, .. } => {
+                    separated_by_types(rows, *rw, &across, &t_counts)
                 }
                 Conflicts::Rows(rows) => {
                     let (tt, ff) = (b.and(t), b.andnot(t));
@@ -313,7 +388,8 @@ impl<'a, M: Mask> Search<'a, M> {
                 classes,
                 off,
                 entries,
-                conflict,
+                rows,
+                rw,
             } => {
                 // States of one class do not conflict (no class conflicts with itself here),
                 // and two classes conflict alike, so the greedy clique over positions takes at
@@ -332,13 +408,16 @@ impl<'a, M: Mask> Search<'a, M> {
                     }
                 }
                 firsts.sort_unstable();
-                let mut clique: Vec<usize> = Vec::new();
+                let mut clique = vec![0u64; *rw];
+                let mut size = 0;
                 for (_, t) in firsts {
-                    if clique.iter().all(|&u| conflict[t * classes + u]) {
-                        clique.push(t);
+                    let row = &rows[t * rw..(t + 1) * rw];
+                    if clique.iter().zip(row).all(|(c, r)| c & !r == 0) {
+                        clique[t / 64] |= 1 << (t % 64);
+                        size += 1;
                     }
                 }
-                clique.len()
+                size
             }
             Conflicts::Rows(rows) => {
                 let mut clique: Vec<usize> = Vec::new();
@@ -355,18 +434,31 @@ impl<'a, M: Mask> Search<'a, M> {
         32 - (c - 1).leading_zeros()
     }
 
-    /// What the memo says about the node with these words at `limit`, when that settles it
-    /// without expanding the node.
-    fn probe(&self, words: &[u64], limit: u32) -> Option<Found> {
+    /// What the memo knows about the node with these words, at `limit`.
+    fn lookup(&self, words: &[u64], limit: u32) -> Known {
         match self.memo.get(words) {
-            Some(&(Entry::Solved { depth, .. }, _)) => Some(if depth <= limit {
+            None => Known::New,
+            Some(&(Entry::Solved { depth, .. }, _)) => Known::Settled(if depth <= limit {
                 Found::Solved(depth)
             } else {
                 Found::Fail { cutoff: true }
             }),
-            Some((Entry::Unsolvable, _)) => Some(Found::Fail { cutoff: false }),
-            Some(&(Entry::AtLeast(k), _)) if limit < k => Some(Found::Fail { cutoff: true }),
-            _ => None,
+            Some((Entry::Unsolvable, _)) => Known::Settled(Found::Fail { cutoff: false }),
+            // A pending bound is at least 1 (the node is not in Reach).
+            Some(&(Entry::AtLeast(k), _)) if limit < k.max(1) => {
+                Known::Settled(Found::Fail { cutoff: true })
+            }
+            Some((Entry::AtLeast(k), plan)) => Known::Bound(*k, plan.clone()),
+        }
+    }
+
+    /// Sets the memo's node for `b`.
+    fn remember(&mut self, b: &M, node: Node) {
+        match self.memo.get_mut(b.words()) {
+            Some(v) => *v = node,
+            None => {
+                self.memo.insert(b.clone(), node);
+            }
         }
     }
 
@@ -389,91 +481,100 @@ impl<'a, M: Mask> Search<'a, M> {
         } else {
             buf.extend(b.words().iter().zip(t).map(|(x, y)| x & !y));
         }
-        if let Some(found) = self.probe(buf, limit) {
-            return Ok(found);
+        match self.lookup(buf, limit) {
+            Known::Settled(found) => Ok(found),
+            known => self.solve(M::from_words(buf), limit, cands, known),
         }
-        self.solve(&M::from_words(buf), limit, cands)
     }
 
+    /// Solve `b` within `limit`, the memo knowing `known` of it (not settled).
     fn solve(
         &mut self,
-        b: &M,
+        b: M,
         limit: u32,
         cands: &Rc<[u32]>,
+        known: Known,
     ) -> std::result::Result<Found, OverBudget> {
-        if let Some(found) = self.probe(b.words(), limit) {
-            return Ok(found);
-        }
-        let (lb, plan) = match self.memo.get(b.words()) {
-            Some((Entry::AtLeast(k), plan)) => {
-                let plan = match plan {
-                    Some(p) => p.clone(),
-                    None => Rc::new(self.plan(b, cands)),
-                };
-                (*k, plan)
+        let (lb, plan) = match known {
+            Known::Settled(found) => return Ok(found),
+            // Met before at a pass's frontier: the bound is computed now.
+            Known::Bound(PENDING, _) => {
+                let lb = self.lower_bound(&b);
+                if limit < lb {
+                    self.remember(&b, (Entry::AtLeast(lb), None));
+                    return Ok(Found::Fail { cutoff: true });
+                }
+                (lb, None)
             }
-            Some(_) => unreachable!("probe() settles solved and unsolvable nodes"),
-            None => {
+            Known::Bound(k, plan) => (k, plan),
+            Known::New => {
                 self.visited += 1;
                 if self.visited > self.budget {
                     return Err(OverBudget);
                 }
-                if self.is_reach(b) {
+                if self.is_reach(&b) {
                     let solved = Entry::Solved {
                         depth: 0,
                         sensor: None,
                     };
-                    self.memo.insert(b.clone(), (solved, None));
+                    self.memo.insert(b, (solved, None));
                     return Ok(Found::Solved(0));
                 }
-                if b.intersects(&self.bad) {
-                    self.memo.insert(b.clone(), (Entry::Unsolvable, None));
+                if b.intersects(&self.bad) || !self.can_split(&b, cands) {
+                    self.memo.insert(b, (Entry::Unsolvable, None));
                     return Ok(Found::Fail { cutoff: false });
                 }
-                (self.lower_bound(b), Rc::new(self.plan(b, cands)))
+                // Most nodes are first met at the frontier of a deepening pass (limit 0) and
+                // never expanded: their bound (at least 1) and their plan are made when a
+                // deeper pass reaches them.
+                if limit == 0 {
+                    self.memo.insert(b, (Entry::AtLeast(PENDING), None));
+                    return Ok(Found::Fail { cutoff: true });
+                }
+                let lb = self.lower_bound(&b);
+                if limit < lb {
+                    self.memo.insert(b, (Entry::AtLeast(lb), None));
+                    return Ok(Found::Fail { cutoff: true });
+                }
+                (lb, None)
             }
         };
+        let plan = plan.unwrap_or_else(|| Rc::new(self.plan(&b, cands)));
         if plan.splits.is_empty() {
-            self.memo.insert(b.clone(), (Entry::Unsolvable, None));
+            self.remember(&b, (Entry::Unsolvable, None));
             return Ok(Found::Fail { cutoff: false });
-        }
-        if limit < lb {
-            self.memo
-                .insert(b.clone(), (Entry::AtLeast(lb), Some(plan)));
-            return Ok(Found::Fail { cutoff: true });
         }
         let mut buf = Vec::with_capacity(b.words().len());
         let mut d = lb;
         while d <= limit {
             let mut any_cutoff = false;
             for &s in plan.splits.iter() {
-                let k1 = match self.solve_part(b, s, true, d - 1, &plan.cands, &mut buf)? {
+                let k1 = match self.solve_part(&b, s, true, d - 1, &plan.cands, &mut buf)? {
                     Found::Solved(k) => k,
                     Found::Fail { cutoff } => {
                         any_cutoff |= cutoff;
                         continue;
                     }
                 };
-                match self.solve_part(b, s, false, d - 1, &plan.cands, &mut buf)? {
+                match self.solve_part(&b, s, false, d - 1, &plan.cands, &mut buf)? {
                     Found::Solved(k2) => {
                         let depth = 1 + k1.max(k2);
                         let solved = Entry::Solved {
                             depth,
                             sensor: Some(self.sensors[s as usize].0),
                         };
-                        self.memo.insert(b.clone(), (solved, None));
+                        self.remember(&b, (solved, None));
                         return Ok(Found::Solved(depth));
                     }
                     Found::Fail { cutoff } => any_cutoff |= cutoff,
                 }
             }
             if !any_cutoff {
-                self.memo.insert(b.clone(), (Entry::Unsolvable, None));
+                self.remember(&b, (Entry::Unsolvable, None));
                 return Ok(Found::Fail { cutoff: false });
             }
             d += 1;
-            self.memo
-                .insert(b.clone(), (Entry::AtLeast(d), Some(plan.clone())));
+            self.remember(&b, (Entry::AtLeast(d), Some(plan.clone())));
         }
         Ok(Found::Fail { cutoff: true })
     }
@@ -485,7 +586,8 @@ impl<'a, M: Mask> Search<'a, M> {
         let all: Rc<[u32]> = (0..self.sensors.len() as u32).collect();
         let mut limit = 1u32;
         let ans = loop {
-            match self.solve(&root, limit, &all) {
+            let known = self.lookup(root.words(), limit);
+            match self.solve(root.clone(), limit, &all, known) {
                 Err(OverBudget) => {
                     break SensingAnswer::OverBudget {
                         nodes: self.visited,
@@ -564,24 +666,31 @@ fn count_classes(
     }
 }
 
-/// Conflicting pairs between the true part (`t_counts` states per type) and the false part
-/// (`b_counts - t_counts`).
-fn separated_by_types(conflict: &[bool], t_counts: &[u64], b_counts: &[u64]) -> u64 {
-    let ty = t_counts.len();
+/// Conflicting pairs between the true part (`t_counts` states per class) and the false part,
+/// given per class the states of the node it conflicts with (`across`):
+/// Σ_t |T ∩ C_t| · (across_t − Σ_{u ~ t} |T ∩ C_u|).
+fn separated_by_types(rows: &[u64], rw: usize, across: &[u64], t_counts: &[u64]) -> u64 {
     let mut sep = 0u64;
-    for (i, &ct) in t_counts.iter().enumerate() {
-        if ct == 0 {
-            continue;
+    for (t, &ct) in t_counts.iter().enumerate() {
+        if ct != 0 {
+            sep += ct * (across[t] - sum_over(&rows[t * rw..(t + 1) * rw], t_counts));
         }
-        let across: u64 = conflict[i * ty..(i + 1) * ty]
-            .iter()
-            .zip(b_counts.iter().zip(t_counts))
-            .filter(|(&c, _)| c)
-            .map(|(_, (&bc, &tc))| bc - tc)
-            .sum();
-        sep += ct * across;
     }
     sep
+}
+
+/// Σ counts[u] over the bits u of `set`.
+#[inline]
+fn sum_over(set: &[u64], counts: &[u64]) -> u64 {
+    let mut sum = 0;
+    for (w, &bits) in set.iter().enumerate() {
+        let mut bits = bits;
+        while bits != 0 {
+            sum += counts[w * 64 + bits.trailing_zeros() as usize];
+            bits &= bits - 1;
+        }
+    }
+    sum
 }
 
 /// A hash of b ∩ t (`with_t`) or b \ t, word by word.
@@ -631,96 +740,115 @@ fn is_covered<M: Mask>(b: &[u64], lo: usize, parts: &[M], which: &[u32]) -> bool
     })
 }
 
-/// The per-action masks over the positions of `states` (actions compacted to those allowed
-/// at some position).
-fn actions<M: Mask>(tables: &ProgressTables, states: &[u32], words: usize) -> Actions<M> {
-    // Compact id of each action, u32::MAX while not met.
-    let mut compact = vec![u32::MAX; tables.words() * 64];
+/// The per-action masks over the positions of `states` (whose WS actions are `ws`, u32::MAX
+/// where undefined); the LOWER masks only `with_lower` (the paper's and the fixed mode do not
+/// read them), otherwise they stay empty. A mask word is gathered from the rows of its 64
+/// positions, one action at a time: O(|actions allowed somewhere| · |states|) steps without a
+/// branch, where setting bits per (state, action) mispredicts at every state.
+fn actions<M: Mask>(
+    tables: &ProgressTables,
+    states: &[u32],
+    ws: &[u32],
+    words: usize,
+    with_lower: bool,
+) -> Actions<M> {
+    // The rows first, in a loop of independent reads: the tables are large and a belief's
+    // states are spread over them, so the reads overlap only when nothing else waits on them.
+    let tw = tables.words();
+    let mut rows = Vec::with_capacity(states.len() * tw);
+    for &q in states {
+        rows.extend_from_slice(tables.allow_row(q));
+    }
+    let mut lower_rows = Vec::new();
+    if with_lower {
+        lower_rows.reserve(states.len() * tw);
+        for &q in states {
+            lower_rows.extend_from_slice(tables.lower_row(q));
+        }
+    }
+    let mut any = vec![0u64; tw];
+    for row in rows.chunks_exact(tw) {
+        any.iter_mut().zip(row).for_each(|(x, &r)| *x |= r);
+    }
+    let mut compact = vec![u32::MAX; tw * 64];
+    let mut ids = Vec::new();
+    for (w, &x) in any.iter().enumerate() {
+        for b in bits(x) {
+            compact[w * 64 + b] = ids.len() as u32;
+            ids.push((w * 64 + b) as u32);
+        }
+    }
+    let n = states.len();
+    let bit =
+        |rows: &[u64], k: usize, a: u32| (rows[k * tw + a as usize / 64] >> (a % 64)) & 1 == 1;
     let mut acts = Actions {
-        allow: Vec::new(),
-        ws: Vec::new(),
-        lower: Vec::new(),
-        off: Vec::with_capacity(states.len() + 1),
-        list: Vec::new(),
+        allow: Vec::with_capacity(ids.len()),
+        ws: Vec::with_capacity(ids.len()),
+        lower: Vec::with_capacity(ids.len()),
+        rows: Vec::new(),
+        tw,
+        compact,
     };
-    acts.off.push(0);
-    for (k, &q) in states.iter().enumerate() {
-        let lower = tables.lower_row(q);
-        for (w, &row) in tables.allow_row(q).iter().enumerate() {
-            let mut bits = row;
-            while bits != 0 {
-                let bit = bits.trailing_zeros();
-                bits &= bits - 1;
-                let a = w as u32 * 64 + bit;
-                let c = &mut compact[a as usize];
-                if *c == u32::MAX {
-                    *c = acts.allow.len() as u32;
-                    acts.allow.push(M::empty(words));
-                    acts.ws.push(M::empty(words));
-                    acts.lower.push(M::empty(words));
-                }
-                let c = *c;
-                acts.allow[c as usize].set(k);
-                if (lower[w] >> bit) & 1 == 1 {
-                    acts.lower[c as usize].set(k);
-                }
-                acts.list.push(c);
-            }
-        }
-        acts.off.push(acts.list.len() as u32);
+    for &a in &ids {
+        acts.allow.push(gather(n, words, |k| bit(&rows, k, a)));
+        // A WS action allowed at no position is allowed on no belief: it needs no mask, and a
+        // position without one is covered by no union of WS masks.
+        acts.ws.push(gather(n, words, |k| ws[k] == a));
+        acts.lower.push(if with_lower {
+            gather(n, words, |k| bit(&lower_rows, k, a))
+        } else {
+            M::empty(words)
+        });
     }
-    // A WS action allowed at no position is allowed on no belief: it needs no mask, and a
-    // position without one is covered by no union of WS masks.
-    for (k, &q) in states.iter().enumerate() {
-        let c = tables.ws(q).map_or(u32::MAX, |a| compact[a as usize]);
-        if c != u32::MAX {
-            acts.ws[c as usize].set(k);
-        }
-    }
+    acts.rows = rows;
     acts
 }
 
-/// The paper's conflict relation over the positions outside `bad` (see the module docs).
+/// The mask of the positions k < n where `f(k)`, a word at a time.
+#[inline]
+fn gather<M: Mask>(n: usize, words: usize, f: impl Fn(usize) -> bool) -> M {
+    let mut m = M::empty(words);
+    for (x, start) in m.words_mut().iter_mut().zip((0..n).step_by(64)) {
+        let end = (start + 64).min(n);
+        *x = (start..end).fold(0u64, |acc, k| acc | (f(k) as u64) << (k - start));
+    }
+    m
+}
+
+/// The paper's conflict relation over the positions outside `bad` (see the module docs),
+/// given the belief's per-action masks and WS actions.
 fn conflicts<M: Mask>(
     tables: &ProgressTables,
     states: &[u32],
+    acts: &Actions<M>,
+    ws: &[u32],
     bad: &M,
     words: usize,
 ) -> Conflicts<M> {
     let n = states.len();
     let allows = |q: u32, a: u32| (tables.allow_row(q)[a as usize / 64] >> (a % 64)) & 1 == 1;
-    let mut types: FxHashMap<(u32, &[u64]), usize> = FxHashMap::default();
-    let mut reps: Vec<u32> = Vec::new();
-    let mut masks: Vec<M> = Vec::new();
     // Tiny beliefs keep the per-state rows: building the classes costs more than it saves.
     let max_types = if n <= 32 {
         0
     } else {
         ((n * words) as f64).sqrt() as usize + 1
     };
-    let mut too_many = false;
-    for (k, &q) in states.iter().enumerate() {
-        let Some(a) = tables.ws(q).filter(|_| !bad.contains(k)) else {
-            continue;
-        };
-        let t = *types.entry((a, tables.allow_row(q))).or_insert_with(|| {
-            reps.push(q);
-            masks.push(M::empty(words));
-            masks.len() - 1
-        });
-        masks[t].set(k);
-        if masks.len() > max_types {
-            too_many = true;
-            break;
-        }
-    }
-    if !too_many {
-        let ty = reps.len();
-        let ws = |q: u32| tables.ws(q).unwrap_or(0);
+    if let Some(masks) = types(acts, &full::<M>(n).andnot(bad), max_types) {
+        let ty = masks.len();
+        // Any state of a type stands for it: (WS(q), allow(q)) of its first position.
+        let tw = acts.tw;
+        let reps: Vec<(u32, &[u64])> = masks
+            .iter()
+            .map(|m| {
+                let k = m.first();
+                (ws[k], &acts.rows[k * tw..(k + 1) * tw])
+            })
+            .collect();
+        let has = |row: &[u64], a: u32| (row[a as usize / 64] >> (a % 64)) & 1 == 1;
         let mut conflict = vec![false; ty * ty];
-        for (t, &p) in reps.iter().enumerate() {
-            for (u, &r) in reps.iter().enumerate() {
-                conflict[t * ty + u] = !allows(r, ws(p)) || !allows(p, ws(r));
+        for (t, &(wt, rt)) in reps.iter().enumerate() {
+            for (u, &(wu, ru)) in reps.iter().enumerate() {
+                conflict[t * ty + u] = !has(ru, wt) || !has(rt, wu);
             }
         }
         // The clique bound by types assumes that no type conflicts with itself (WS(q) is
@@ -742,6 +870,49 @@ fn conflicts<M: Mask>(
         }
     }
     Conflicts::Rows(rows)
+}
+
+/// The types of the positions of `good` (the same allow(q) and the same WS(q)) as masks, by
+/// refining `good` with each action's ALLOW mask and then by WS action: O(types · words) per
+/// action instead of hashing every state's row; `None` past `max_types` types, or when the
+/// WS action of a state is allowed nowhere on the belief.
+fn types<M: Mask>(acts: &Actions<M>, good: &M, max_types: usize) -> Option<Vec<M>> {
+    let mut parts: Vec<M> = Vec::new();
+    if !good.is_empty() {
+        parts.push(good.clone());
+    }
+    let split = |parts: Vec<M>, by: &M| -> Vec<M> {
+        let mut next = Vec::with_capacity(parts.len() * 2);
+        for p in parts {
+            let (i, o) = (p.and(by), p.andnot(by));
+            next.extend([i, o].into_iter().filter(|m| !m.is_empty()));
+        }
+        next
+    };
+    for allow in &acts.allow {
+        parts = split(parts, allow);
+        if parts.len() > max_types {
+            return None;
+        }
+    }
+    // Within a part all states allow the same actions; split it by WS action. A state whose
+    // WS action is allowed nowhere on the belief (not at the state itself either: its type
+    // would conflict with itself) is in no WS mask, and the caller uses the rows then.
+    let mut types = Vec::new();
+    for p in parts {
+        let mut rest = p.clone();
+        for w in &acts.ws {
+            let t = p.and(w);
+            if !t.is_empty() {
+                rest = rest.andnot(&t);
+                types.push(t);
+            }
+        }
+        if !rest.is_empty() || types.len() > max_types {
+            return None;
+        }
+    }
+    Some(types)
 }
 
 /// Types merged into conflict classes (types with the same conflict row), as per-word
@@ -781,15 +952,21 @@ fn classes<M: Mask>(masks: &[M], conflict: &[bool], words: usize) -> Conflicts<M
         }
         off.push(entries.len() as u32);
     }
-    let conflict = (0..classes)
-        .flat_map(|t| (0..classes).map(move |u| (t, u)))
-        .map(|(t, u)| conflict[rep[t] * ty + rep[u]])
-        .collect();
+    let rw = classes.div_ceil(64);
+    let mut rows = vec![0u64; classes * rw];
+    for t in 0..classes {
+        for u in 0..classes {
+            if conflict[rep[t] * ty + rep[u]] {
+                rows[t * rw + u / 64] |= 1 << (u % 64);
+            }
+        }
+    }
     Conflicts::Types {
         classes,
         off,
         entries,
-        conflict,
+        rows,
+        rw,
     }
 }
 
@@ -809,20 +986,9 @@ fn sensors<M: Mask>(
     // others cut nothing.
     let truth: Vec<(u32, M)> = match index.filter(|ix| ix.is_for(s)) {
         Some(ix) => {
-            let mut slot = vec![u32::MAX; s.len()];
-            let mut found: Vec<(u32, M)> = Vec::new();
-            for (k, &q) in states.iter().enumerate() {
-                for &i in ix.holding_at(truth_key(s, q)) {
-                    let j = &mut slot[i as usize];
-                    if *j == u32::MAX {
-                        *j = found.len() as u32;
-                        found.push((i, M::empty(words)));
-                    }
-                    found[*j as usize].1.set(k);
-                }
-            }
-            found.sort_unstable_by_key(|(i, _)| *i);
-            found
+            // The keys first, in a loop of independent reads (see `actions`).
+            let keys: Vec<usize> = states.iter().map(|&q| truth_key(s, q)).collect();
+            ix.truth_masks(&keys, words)
         }
         None => (0..s.len())
             .filter_map(|i| {
@@ -843,7 +1009,9 @@ fn sensors<M: Mask>(
     };
     // Sensors enabled alike that cut alike (or into complementary parts) are one: the first
     // by index is kept. A cut is named by its part holding the first enabled position.
-    let mut kept: FxHashMap<u64, Vec<usize>> = FxHashMap::default();
+    // Per hash, the last sensor kept with it; per sensor kept, the one before with its hash.
+    let mut kept: FxHashMap<u64, u32> = FxHashMap::default();
+    let mut before: Vec<u32> = Vec::new();
     let mut out: Vec<(u32, M, Option<M>)> = Vec::new();
     for (i, t) in truth {
         let en = s.sensors[i as usize].enabled.as_ref().and_then(|m| {
@@ -856,29 +1024,36 @@ fn sensors<M: Mask>(
             // Enabled on the whole belief is enabled everywhere, as far as the query goes.
             (en != root).then_some(en)
         });
-        let e = en.as_ref().unwrap_or(&root);
+        let (e, size, first) = match &en {
+            Some(en) => (en, en.count(), en.first()),
+            None => (&root, n, 0),
+        };
         let c = t.and_count(e);
-        if c == 0 || c == e.count() {
+        if c == 0 || c == size {
             continue; // cuts no sub-belief it is enabled on
         }
-        let key_true = t.contains(e.first());
+        let key_true = t.contains(first);
         let h = key_hash(e.words(), t.words(), key_true)
             ^ en.as_ref()
                 .map_or(0, |m| key_hash(m.words(), m.words(), true).rotate_left(17));
-        let same = kept.entry(h).or_default();
-        let dup = same.iter().any(|&o| {
-            let (_, t2, en2) = &out[o];
-            *en2 == en
+        let last = kept.get(&h).copied().unwrap_or(u32::MAX);
+        let mut o = last;
+        let mut dup = false;
+        while o != u32::MAX && !dup {
+            let (_, t2, en2) = &out[o as usize];
+            dup = *en2 == en
                 && same_key(
                     e.words(),
                     t.words(),
                     key_true,
                     t2.words(),
-                    t2.contains(e.first()),
-                )
-        });
+                    t2.contains(first),
+                );
+            o = before[o as usize];
+        }
         if !dup {
-            same.push(out.len());
+            kept.insert(h, out.len() as u32);
+            before.push(last);
             out.push((i, t, en));
         }
     }
@@ -892,4 +1067,79 @@ fn full<M: Mask>(n: usize) -> M {
         m.set(i);
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::mask::{Inline, Wide};
+    use super::*;
+    use crate::game::Player;
+    use crate::solve::solve_buchi;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    type Outcome = (SensingAnswer, u64, Vec<(Box<[u32]>, Entry)>);
+
+    /// One query's answer, nodes visited and exported strategy tree, on masks `M`.
+    fn query<M: Mask>(
+        game: &Game,
+        tables: &ProgressTables,
+        index: Option<&SensorIndex>,
+        mode: ProgressMode,
+        states: &[u32],
+        budget: u64,
+    ) -> Outcome {
+        let mut out = FxHashMap::default();
+        let (ans, visited) =
+            Search::<M>::new(game, tables, index, mode, states, budget).run(&mut out);
+        let mut tree: Vec<_> = out.into_iter().collect();
+        tree.sort_unstable_by(|x, y| x.0.cmp(&y.0));
+        (ans, visited, tree)
+    }
+
+    /// The search decides alike on every mask representation, with the sensor index and
+    /// without it: the same answers, nodes visited (so budget verdicts) and strategy trees.
+    #[test]
+    fn answers_do_not_depend_on_the_masks_or_the_index() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let (mut sensed, mut over) = (0, 0);
+        for round in 0..150 {
+            let n = 10 + (round * 7) % 110;
+            let g = crate::testing::random_observed_game(&mut rng, n, 0.5, 2..12, 3);
+            let sol = solve_buchi(&g);
+            let tables = ProgressTables::new(&sol);
+            let index = SensorIndex::build(&g.sensors).expect("small");
+            let sys: Vec<u32> = (0..n as u32)
+                .filter(|&q| g.owner(q) == Player::System)
+                .collect();
+            for mode in [
+                ProgressMode::Paper,
+                ProgressMode::Rank,
+                ProgressMode::Greedy,
+                ProgressMode::Fixed,
+            ] {
+                for _ in 0..4 {
+                    let p = rng.random_range(0.3..1.0);
+                    let b: Vec<u32> = sys.iter().copied().filter(|_| rng.random_bool(p)).collect();
+                    if b.is_empty() {
+                        continue;
+                    }
+                    let budget = [3, 40, 100_000][rng.random_range(0..3)];
+                    let want = query::<Wide>(&g, &tables, Some(&index), mode, &b, budget);
+                    sensed += matches!(want.0, SensingAnswer::Sense { .. }) as usize;
+                    over += matches!(want.0, SensingAnswer::OverBudget { .. }) as usize;
+                    let others = [
+                        query::<Inline<2>>(&g, &tables, Some(&index), mode, &b, budget),
+                        query::<Inline<4>>(&g, &tables, Some(&index), mode, &b, budget),
+                        query::<Inline<8>>(&g, &tables, None, mode, &b, budget),
+                        query::<Wide>(&g, &tables, None, mode, &b, budget),
+                    ];
+                    for got in others {
+                        assert_eq!(got, want, "{mode:?} {b:?}");
+                    }
+                }
+            }
+        }
+        assert!(sensed > 100 && over > 20, "{sensed} {over}");
+    }
 }
