@@ -229,15 +229,7 @@ impl Components {
             vec![0u32; m as usize],
             vec![0u32; m as usize],
         );
-        let threads = if m < 1 << 18 {
-            1
-        } else {
-            crate::parallel::threads()
-        };
-        let per = r.div_ceil(threads).max(1);
-        let xs: Vec<(usize, usize)> = (0..r.div_ceil(per))
-            .map(|t| (t * per, ((t + 1) * per).min(r)))
-            .collect();
+        let xs = x_ranges(r, m);
         std::thread::scope(|scope| {
             // Ranges of the system rows, then of the environment rows, in id order.
             let (sys_off, env_off) = offsets[1..].split_at_mut(r * k);
@@ -330,15 +322,7 @@ impl Components {
         let n = 2 * r * k;
         let mut offsets = vec![0u32; n + 1];
         let mut src = vec![0u32; m];
-        let threads = if m < 1 << 18 {
-            1
-        } else {
-            crate::parallel::threads()
-        };
-        let per = r.div_ceil(threads).max(1);
-        let xs: Vec<(usize, usize)> = (0..r.div_ceil(per))
-            .map(|t| (t * per, ((t + 1) * per).min(r)))
-            .collect();
+        let xs = x_ranges(r, m as u64);
         std::thread::scope(|scope| {
             let (sys_off, env_off) = offsets[1..].split_at_mut(r * k);
             let (sys_src, env_src) = src.split_at_mut(sys_part as usize);
@@ -390,6 +374,20 @@ impl Components {
     fn env_actions_len(&self) -> usize {
         self.env_next.len() / self.num_env.max(1)
     }
+}
+
+/// Ranges of the system component's states x, one per thread, for a pass over `m` edges
+/// (one range below the size at which splitting pays).
+fn x_ranges(r: usize, m: u64) -> Vec<(usize, usize)> {
+    let threads = if m < 1 << 18 {
+        1
+    } else {
+        crate::parallel::threads()
+    };
+    let per = r.div_ceil(threads).max(1);
+    (0..r.div_ceil(per))
+        .map(|t| (t * per, ((t + 1) * per).min(r)))
+        .collect()
 }
 
 #[cfg(test)]
