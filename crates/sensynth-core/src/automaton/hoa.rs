@@ -221,8 +221,10 @@ impl Lexer {
 // Labels and the token cursor
 
 /// Deepest nesting of `!`, `(` and aliases in one label. Real automata nest a few levels; the
-/// bound keeps the recursive parser, evaluation and drop within the stack whatever the input.
-const MAX_LABEL_DEPTH: usize = 1000;
+/// bound keeps the recursive parser, evaluation and drop within the stack whatever the input,
+/// also in a debug build on a 2 MiB thread stack (the test harness's; 1000 levels overflowed
+/// it there).
+const MAX_LABEL_DEPTH: usize = 200;
 
 /// Most label-node evaluations that [`build_table`] may do (the sum over edges of the label
 /// size times the number of letters): about a second. Aliases are shared, not copied, so a
@@ -783,7 +785,7 @@ fn check_numbering(h: &Header, c: &Checked, states: &[StateDecl]) -> Result<usiz
             return parse_error(s.line, format!("state {} is not below States: {ns}", s.id));
         }
     }
-    let max_declared = states.iter().map(|s| s.id + 1).max().unwrap_or(0);
+    let max_declared = states.iter().map(|s| s.id.saturating_add(1)).max().unwrap_or(0);
     let n_decl = match h.num_states {
         Some((ns, _)) => ns.max(states.len() as u64),
         None => max_declared,
@@ -1220,12 +1222,39 @@ State: 1 {0}
         // A long flat chain adds no depth, and nesting within the bound is fine.
         let chain = vec!["0"; 100_000].join(" & ");
         assert!(parse(&with_label(&format!("{chain} | !0"))).is_ok());
-        let nested = format!("{}0{}", "(".repeat(900), ")".repeat(900));
+        let nested = format!("{}0{}", "(".repeat(190), ")".repeat(190));
         assert!(parse(&with_label(&format!("{nested} | !0"))).is_ok());
-        let msg = parse(&with_label(&format!("{}0", "!".repeat(2000))))
+        let msg = parse(&with_label(&format!("{}0", "!".repeat(400))))
             .unwrap_err()
             .to_string();
-        assert!(msg.contains("nested more than 1000 levels"), "{msg}");
+        assert!(msg.contains("nested more than 200 levels"), "{msg}");
+        // At the bound itself, on a thread with the harness's stack, also in debug builds.
+        let deepest = format!("{}0{}", "!(".repeat(99), ")".repeat(99));
+        let t = with_label(&format!("{deepest} | !0"));
+        std::thread::Builder::new()
+            .stack_size(2 << 20)
+            .spawn(move || assert!(parse(&t).is_ok()))
+            .unwrap()
+            .join()
+            .unwrap();
+    }
+
+    #[test]
+    fn the_largest_state_number_is_a_size_error() {
+        // Found by fuzzing in a debug build: the number of declared states overflowed.
+        for start in [0, 5] {
+            let t = format!(
+                "HOA: v1\nStart: {start}\nAP: 0\nAcceptance: 0 t\n--BODY--\n\
+                 State: {}\n[t] 0\n--END--\n",
+                u64::MAX
+            );
+            match parse(&t) {
+                Err(Error::BudgetExceeded { what, .. }) => {
+                    assert!(what.contains(&format!("state {}", u64::MAX)), "{what}")
+                }
+                other => panic!("Start: {start}: {other:?}"),
+            }
+        }
     }
 
     #[test]
