@@ -785,7 +785,11 @@ fn check_numbering(h: &Header, c: &Checked, states: &[StateDecl]) -> Result<usiz
             return parse_error(s.line, format!("state {} is not below States: {ns}", s.id));
         }
     }
-    let max_declared = states.iter().map(|s| s.id.saturating_add(1)).max().unwrap_or(0);
+    let max_declared = states
+        .iter()
+        .map(|s| s.id.saturating_add(1))
+        .max()
+        .unwrap_or(0);
     let n_decl = match h.num_states {
         Some((ns, _)) => ns.max(states.len() as u64),
         None => max_declared,
