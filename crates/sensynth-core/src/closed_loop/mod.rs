@@ -36,6 +36,7 @@ use crate::composite::{Controller, StepKind};
 use crate::error::Result;
 use crate::progress::ProgressMode;
 use crate::solve::Solution;
+use crate::stateset::StateSet;
 
 /// Default configuration budget of one verification.
 pub const DEFAULT_MAX_CONFIGURATIONS: u64 = 5_000_000;
@@ -94,9 +95,6 @@ pub struct Verification {
     pub loop_configurations: Vec<(u32, Vec<u32>)>,
 }
 
-/// (true state, belief) pairs.
-type Configurations = Vec<(u32, Vec<u32>)>;
-
 /// The path from an initial configuration to `target` along first-discovery edges (`parent`),
 /// ending with `belief`.
 pub(crate) fn path_along(
@@ -119,65 +117,79 @@ pub(crate) fn path_along(
     }
 }
 
+/// What a verdict reads of an explored closed loop, whatever the controller's memory (a
+/// belief, or an exact controller's knowledge set and obligations): per configuration, in
+/// breadth-first order, its true state, kind, successors, first-discovery edge and whether
+/// the controller had no choice there.
+pub(crate) struct Explored<'a> {
+    pub state: &'a [u32],
+    pub kind: &'a [Kind],
+    pub succ: &'a [Vec<u32>],
+    pub parent: &'a [Option<(u32, Step)>],
+    pub dead_end: &'a [bool],
+    pub complete: bool,
+    pub losing_initial: &'a [u32],
+    /// Distinct beliefs (or knowledge sets) met.
+    pub beliefs: u64,
+}
+
 /// Why the task may fail with positive probability in an explored closed loop: a losing
 /// stop (with no members), or an end component avoiding F — the configuration to show a path
 /// to, and the component's members.
-pub(crate) fn losing_configurations(
-    kind: &[Kind],
-    succ: &[Vec<u32>],
-    state: &[u32],
-    accepting: &crate::stateset::StateSet,
-) -> Option<(u32, Vec<u32>)> {
-    let n = kind.len();
-    if let Some(c) = (0..n).find(|&c| kind[c] == Kind::Loss) {
+fn losing_configurations(ex: &Explored<'_>, accepting: &StateSet) -> Option<(u32, Vec<u32>)> {
+    let n = ex.kind.len();
+    if let Some(c) = (0..n).find(|&c| ex.kind[c] == Kind::Loss) {
         return Some((c as u32, Vec::new()));
     }
     let cand: Vec<bool> = (0..n)
         .map(|c| {
-            !accepting.contains(state[c] as usize) && !matches!(kind[c], Kind::Win | Kind::Loss)
+            !accepting.contains(ex.state[c] as usize)
+                && !matches!(ex.kind[c], Kind::Win | Kind::Loss)
         })
         .collect();
-    let members = end_components::end_component_avoiding(kind, succ, cand)?;
+    let members = end_components::end_component_avoiding(ex.kind, ex.succ, cand)?;
     let first = *members.iter().min()?;
     Some((first, members))
 }
 
-/// Why the task may fail with positive probability: a path to a losing stop or into an end
-/// component avoiding F, with some of the component's configurations.
-fn losing_witness(cl: &ClosedLoop, sol: &Solution) -> Option<(Path, Configurations)> {
-    let (first, members) =
-        losing_configurations(&cl.kind, &cl.succ, &cl.state, &sol.game().accepting)?;
-    let configurations = members
-        .iter()
-        .take(20)
-        .map(|&c| (cl.state[c as usize], cl.belief_of(c).states().to_vec()))
-        .collect();
-    Some((cl.path_to(first), configurations))
-}
-
-/// The verdict on an explored closed loop.
-fn verdict(cl: &ClosedLoop, sol: &Solution, mode: ProgressMode) -> Verification {
-    let dead_ends = cl.dead_end.iter().filter(|&&d| d).count() as u64;
+/// The verdict on an explored closed loop of the strategy `mode` for the task with accepting
+/// states `accepting`; `belief_of(c)` is the belief (or knowledge set) reported with
+/// configuration `c`.
+pub(crate) fn verdict(
+    ex: Explored<'_>,
+    accepting: &StateSet,
+    mode: String,
+    belief_of: impl Fn(u32) -> Vec<u32>,
+) -> Verification {
+    let path_to = |c: u32| path_along(ex.parent, ex.state, c, belief_of(c));
+    let dead_ends = ex.dead_end.iter().filter(|&&d| d).count() as u64;
     // Breadth-first order: the first dead end has the fewest steps.
-    let counterexample = cl
+    let counterexample = ex
         .dead_end
         .iter()
         .position(|&d| d)
-        .map(|c| cl.path_to(c as u32));
-    let (almost_sure, losing_loop, loop_configurations) = if !cl.complete {
+        .map(|c| path_to(c as u32));
+    let (almost_sure, losing_loop, loop_configurations) = if !ex.complete {
         (None, None, Vec::new())
     } else {
-        match losing_witness(cl, sol) {
-            Some((path, configs)) => (Some(false), Some(path), configs),
-            None => (Some(cl.losing_initial.is_empty()), None, Vec::new()),
+        match losing_configurations(&ex, accepting) {
+            Some((first, members)) => {
+                let configurations = members
+                    .iter()
+                    .take(20)
+                    .map(|&c| (ex.state[c as usize], belief_of(c)))
+                    .collect();
+                (Some(false), Some(path_to(first)), configurations)
+            }
+            None => (Some(ex.losing_initial.is_empty()), None, Vec::new()),
         }
     };
     Verification {
-        mode: mode.name().to_string(),
-        configurations: cl.len() as u64,
-        beliefs: cl.beliefs.len() as u64,
-        complete: cl.complete,
-        losing_initial: cl.losing_initial.clone(),
+        mode,
+        configurations: ex.state.len() as u64,
+        beliefs: ex.beliefs,
+        complete: ex.complete,
+        losing_initial: ex.losing_initial.to_vec(),
         dead_end_free: dead_ends == 0,
         dead_ends,
         almost_sure,
@@ -187,13 +199,34 @@ fn verdict(cl: &ClosedLoop, sol: &Solution, mode: ProgressMode) -> Verification 
     }
 }
 
+/// The verdict on the composite controller's explored closed loop.
+fn composite_verdict(cl: &ClosedLoop, sol: &Solution, mode: ProgressMode) -> Verification {
+    let ex = Explored {
+        state: &cl.state,
+        kind: &cl.kind,
+        succ: &cl.succ,
+        parent: &cl.parent,
+        dead_end: &cl.dead_end,
+        complete: cl.complete,
+        losing_initial: &cl.losing_initial,
+        beliefs: cl.beliefs.len() as u64,
+    };
+    verdict(ex, &sol.game().accepting, mode.name().to_string(), |c| {
+        cl.belief_of(c).states().to_vec()
+    })
+}
+
 /// Verify `controller` in closed loop (exploring at most `max_configurations`).
 pub fn verify_controller(
     controller: &mut Controller,
     max_configurations: u64,
 ) -> Result<Verification> {
     let cl = explore(controller, max_configurations)?;
-    Ok(verdict(&cl, controller.solution(), controller.mode()))
+    Ok(composite_verdict(
+        &cl,
+        controller.solution(),
+        controller.mode(),
+    ))
 }
 
 /// Verify the composite controller with progress mode `mode` on the solution's game.

@@ -13,7 +13,7 @@
 
 use super::controller::{AlmostSureController, SureController};
 use super::knowledge::Move;
-use crate::closed_loop::{losing_configurations, path_along, Kind, Path, Step, Verification};
+use crate::closed_loop::{verdict, Kind, Step, Verification};
 use crate::composite::StepKind;
 use crate::error::{Error, Result};
 use crate::game::{Game, Player};
@@ -141,15 +141,6 @@ struct Explored {
     losing_initial: Vec<u32>,
 }
 
-impl Explored {
-    fn path_to(&self, target: u32) -> Path {
-        let belief = self.memories[self.memory[target as usize] as usize]
-            .0
-            .clone();
-        path_along(&self.parent, &self.state, target, belief)
-    }
-}
-
 fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explored> {
     let game = strategy.game().clone();
     let mut ex = Explored {
@@ -253,51 +244,28 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
 /// `dead_ends` are configurations where the controller has no choice.
 pub fn verify_exact(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Verification> {
     let ex = explore(strategy, max_configurations)?;
-    let n = ex.state.len();
-    let dead_ends = ex.stuck.iter().filter(|&&s| s).count() as u64;
-    let counterexample = ex
-        .stuck
-        .iter()
-        .position(|&s| s)
-        .map(|c| ex.path_to(c as u32));
-    let accepting = &strategy.game().accepting;
-    let (almost_sure, losing_loop, loop_configurations) = if !ex.complete {
-        (None, None, Vec::new())
-    } else {
-        match losing_configurations(&ex.kind, &ex.succ, &ex.state, accepting) {
-            Some((first, members)) => {
-                let configs = members
-                    .iter()
-                    .take(20)
-                    .map(|&c| {
-                        let m = &ex.memories[ex.memory[c as usize] as usize];
-                        (ex.state[c as usize], m.0.clone())
-                    })
-                    .collect();
-                (Some(false), Some(ex.path_to(first)), configs)
-            }
-            None => (Some(ex.losing_initial.is_empty()), None, Vec::new()),
-        }
-    };
     let beliefs = {
         let mut ks: Vec<&Vec<u32>> = ex.memories.iter().map(|m| &m.0).collect();
         ks.sort_unstable();
         ks.dedup();
         ks.len() as u64
     };
-    Ok(Verification {
-        mode: strategy.name().to_string(),
-        configurations: n as u64,
-        beliefs,
+    let explored = crate::closed_loop::Explored {
+        state: &ex.state,
+        kind: &ex.kind,
+        succ: &ex.succ,
+        parent: &ex.parent,
+        dead_end: &ex.stuck,
         complete: ex.complete,
-        losing_initial: ex.losing_initial,
-        dead_end_free: dead_ends == 0,
-        dead_ends,
-        almost_sure,
-        counterexample,
-        losing_loop,
-        loop_configurations,
-    })
+        losing_initial: &ex.losing_initial,
+        beliefs,
+    };
+    Ok(verdict(
+        explored,
+        &strategy.game().accepting,
+        strategy.name().to_string(),
+        |c| ex.memories[ex.memory[c as usize] as usize].0.clone(),
+    ))
 }
 
 /// Totals of one simulated run of an exact controller.
