@@ -150,28 +150,8 @@ impl Belief {
 
     /// B' after sensor `sensor` answered `value`.
     pub fn revise(&self, game: &Game, sensor: usize, value: bool) -> Result<Belief> {
+        check_sensing(game, self.states(), sensor)?;
         let s = &game.sensors;
-        if sensor >= s.len() {
-            return Err(Error::invalid(format!(
-                "sensor index {sensor} out of range ({} sensors)",
-                s.len()
-            )));
-        }
-        if let Some(&q) = self
-            .states()
-            .iter()
-            .find(|&&q| game.owner(q) != Player::System)
-        {
-            return Err(Error::invalid(format!(
-                "sensed(): state {q} of the belief is an environment state (not the system's turn)"
-            )));
-        }
-        if let Some(&q) = self.states().iter().find(|&&q| !s.is_enabled(sensor, q)) {
-            return Err(Error::invalid(format!(
-                "sensed(): sensor '{}' is not enabled at state {q} of the belief",
-                s.sensors[sensor].name
-            )));
-        }
         let states: Vec<u32> = self
             .states()
             .iter()
@@ -187,4 +167,29 @@ impl Belief {
         }
         Ok(Belief::from_sorted(states))
     }
+}
+
+/// The preconditions of a reading of `sensor` at a belief with support `states`: the sensor
+/// exists, it is the system's turn at every state, and the sensor is enabled at every state
+/// (shared by [`Belief::revise`] and the weighted beliefs of noisy sensors).
+pub(crate) fn check_sensing(game: &Game, states: &[u32], sensor: usize) -> Result<()> {
+    let s = &game.sensors;
+    if sensor >= s.len() {
+        return Err(Error::invalid(format!(
+            "sensor index {sensor} out of range ({} sensors)",
+            s.len()
+        )));
+    }
+    if let Some(&q) = states.iter().find(|&&q| game.owner(q) != Player::System) {
+        return Err(Error::invalid(format!(
+            "sensed(): state {q} of the belief is an environment state (not the system's turn)"
+        )));
+    }
+    if let Some(&q) = states.iter().find(|&&q| !s.is_enabled(sensor, q)) {
+        return Err(Error::invalid(format!(
+            "sensed(): sensor '{}' is not enabled at state {q} of the belief",
+            s.sensors[sensor].name
+        )));
+    }
+    Ok(())
 }

@@ -3,7 +3,7 @@
 use super::EnvModel;
 use crate::belief::Belief;
 use crate::error::{Error, Result};
-use crate::game::{Game, Player};
+use crate::game::Game;
 
 /// A belief with a probability per state. Invariant: `states` is the support as
 /// [`Belief`] tracks it (sorted, distinct), every weight positive, the weights summing to 1.
@@ -158,28 +158,8 @@ impl Posterior {
     /// likelihood 0 leave the support. Errors as [`Belief::revise`] (sensor out of range, not
     /// the system's turn, sensor not enabled), or an answer impossible at every state.
     pub fn after_reading(&self, game: &Game, sensor: usize, answer: u32) -> Result<Posterior> {
+        crate::belief::check_sensing(game, &self.states, sensor)?;
         let s = &game.sensors;
-        if sensor >= s.len() {
-            return Err(Error::invalid(format!(
-                "sensor index {sensor} out of range ({} sensors)",
-                s.len()
-            )));
-        }
-        if let Some(&q) = self
-            .states
-            .iter()
-            .find(|&&q| game.owner(q) != Player::System)
-        {
-            return Err(Error::invalid(format!(
-                "sensed(): state {q} of the belief is an environment state (not the system's turn)"
-            )));
-        }
-        if let Some(&q) = self.states.iter().find(|&&q| !s.is_enabled(sensor, q)) {
-            return Err(Error::invalid(format!(
-                "sensed(): sensor '{}' is not enabled at state {q} of the belief",
-                s.sensors[sensor].name
-            )));
-        }
         let k = s.num_answers(sensor);
         if answer >= k {
             return Err(Error::invalid(format!(
