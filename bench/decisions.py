@@ -34,8 +34,11 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
+sys.path.insert(0, str(ROOT / "tests" / "data"))
 
-from run import CASES  # noqa: E402  (the planner cases of the benchmark suite)
+# The planner cases of the benchmark suite, and the trace digest of the recorded traces.
+from make_decision_traces import trace_digest as digest  # noqa: E402
+from run import CASES  # noqa: E402
 
 MODES = ("paper", "rank", "greedy")
 DEFAULT_CASES = ["planner7", "planner7-3w", "planner16", "planner16-3w", "planner32"]
@@ -44,17 +47,6 @@ BUCKETS = (1, 17, 129, 513, 2049)  # belief-size buckets: [1, 16], [17, 128], ..
 
 def bucket_name(lo: int, hi: int | None) -> str:
     return f"{lo}–{hi - 1}" if hi is not None else f"≥ {lo}"
-
-
-def digest(r: Any) -> str:
-    """A digest of everything a trace says except the times."""
-    h = hashlib.sha256()
-    for a in (r.kind, r.action, r.value, r.belief_size, r.state, r.in_f, r.fallback):
-        h.update(np.ascontiguousarray(a).astype(np.int64).tobytes())
-    h.update(json.dumps([list(p) for p in r.sensing_phases]).encode())
-    h.update(json.dumps([[list(map(int, b)), why] for b, why in r.dead_ends]).encode())
-    h.update(str(r.stopped).encode())
-    return h.hexdigest()[:16]
 
 
 def stats(ns: np.ndarray) -> dict[str, float]:
