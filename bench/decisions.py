@@ -38,6 +38,7 @@ sys.path.insert(0, str(ROOT / "tests" / "data"))
 
 # The planner cases of the benchmark suite, and the trace digest of the recorded traces.
 from make_decision_traces import trace_digest as digest  # noqa: E402
+
 from run import CASES  # noqa: E402
 
 MODES = ("paper", "rank", "greedy")
