@@ -248,18 +248,10 @@ def spot_peer(game, sol) -> dict[str, Any]:
 def reference_peer(game, sol) -> dict[str, Any]:
     if game.num_states > REF_MAX_STATES:
         return {"ref_note": f"skipped: {game.num_states} states > cap {REF_MAX_STATES}"}
-    from reference import RefGame, buchi_win
+    from reference import buchi_win, ref_game_of
 
-    src, act, dst = game.edges()
     n = game.num_states
-    succ: list[dict[str, int]] = [{} for _ in range(n + 1)]
-    for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist()):
-        succ[s][str(a)] = d
-    # Doomed states move to one extra system dead end (a loss), as in the PGSolver export.
-    for q in np.flatnonzero(game.doomed).tolist():
-        succ[q]["lost"] = n
-    accepting = set(np.flatnonzero(game.accepting).tolist())
-    rg = RefGame(game.owner.tolist() + [1], succ, accepting, game.initial.tolist())
+    rg = ref_game_of(game)
     t = time.perf_counter()
     win = buchi_win(rg)
     ref_s = time.perf_counter() - t

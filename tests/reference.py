@@ -24,6 +24,21 @@ class RefGame:
         return len(self.owner)
 
 
+def ref_game_of(game) -> RefGame:
+    """A product game's edges as a RefGame (action ids as names), plus one system dead end,
+    state n, that every doomed state moves to: a doomed state is lost whoever owns it (as in
+    the PGSolver export)."""
+    src, act, dst = game.edges()
+    n = game.num_states
+    succ: list[dict[str, int]] = [{} for _ in range(n + 1)]
+    for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist()):
+        succ[s][str(a)] = d
+    for q in [int(q) for q in game.doomed.nonzero()[0]]:
+        succ[q]["lost"] = n
+    accepting = {int(q) for q in game.accepting.nonzero()[0]}
+    return RefGame(game.owner.tolist() + [1], succ, accepting, game.initial.tolist())
+
+
 def cpre(g: RefGame, x: set[int]) -> set[int]:
     """States where the system can force the next state into x (env dead ends included)."""
     out = set()

@@ -144,7 +144,7 @@ def test_implicit_random_products_match_the_reference_solver(monkeypatch, seed):
     """Win₁ and the rank layers of implicit products (several Büchi rounds, doomed states)
     against the naive fixed point of tests/reference.py: the solver's kept environment
     counters, byte words and sorted frontiers checked independently of the stored product."""
-    from reference import RefGame, buchi_win, ranks
+    from reference import buchi_win, ranks, ref_game_of
 
     rng = np.random.default_rng(100 + seed)
     arena = random_arena(rng, int(rng.integers(5, 200)))
@@ -154,14 +154,8 @@ def test_implicit_random_products_match_the_reference_solver(monkeypatch, seed):
     game = build(monkeypatch, "implicit", lambda: ss.product(arena, task))
     sol = ss.solve(game)
     assert sol.core.implicit_product
-    src, act, dst = game.edges()
     n = game.num_states
-    succ: list[dict[str, int]] = [{} for _ in range(n + 1)]
-    for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist()):
-        succ[s][str(a)] = d
-    for q in np.flatnonzero(game.doomed).tolist():
-        succ[q]["lost"] = n  # a doomed state is lost whoever owns it
-    rg = RefGame(game.owner.tolist() + [1], succ, set(np.flatnonzero(game.accepting).tolist()), [0])
+    rg = ref_game_of(game)
     win = buchi_win(rg) - {n}
     assert win == set(np.flatnonzero(sol.win).tolist())
     layer = ranks(rg, win)
