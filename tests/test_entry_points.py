@@ -684,7 +684,7 @@ def test_env_callback_bad_results(m, call, exc, fragment):
 
 
 FROM_SUCCESSORS_CASES = [
-    case("owner 3", lambda m: from_successors_with("owner", lambda s: 3), ss.ModelError, "owner"),
+    case("owner 4", lambda m: from_successors_with("owner", lambda s: 4), ss.ModelError, "owner"),
     case(
         "owner None",
         lambda m: from_successors_with("owner", lambda s: None),
@@ -772,7 +772,7 @@ GAME_CASES = [
     case("action_names(-1)", lambda m: m.tiny.action_names(-1), IAE, "-1"),
     case("state_name(999)", lambda m: m.tiny.state_name(999), IAE, "999"),
     case("state_name(999) unnamed", lambda m: m.corr.state_name(999), IAE, "999"),
-    case("action_id(player 3)", lambda m: m.tiny.action_id(3, "N"), IAE, "3|player"),
+    case("action_id(player 4)", lambda m: m.tiny.action_id(4, "N"), IAE, "4|player"),
     case("with_sensors(unknown)", lambda m: m.tiny.with_sensors(["nope"]), IAE, "nope"),
     case(
         "with_sensors(duplicate)",
@@ -832,7 +832,7 @@ MODEL_CASES = [
     ("src missing state", lambda: explicit_with(src=[0, 1, 2, 9]), "9"),
     ("src huge", lambda: explicit_with(src=[0, 1, 2, 2**40]), "src|large|" + str(2**40)),
     ("owner 0", lambda: explicit_with(owner=[0, 2, 1]), "owner"),
-    ("owner 3", lambda: explicit_with(owner=[1, 3, 1]), "owner"),
+    ("owner 4", lambda: explicit_with(owner=[1, 4, 1]), "owner"),
     ("owner shorter", lambda: explicit_with(owner=[1, 2]), "owner|state|length"),
     ("initial empty", lambda: explicit_with(initial=[]), "initial"),
     ("initial missing state", lambda: explicit_with(initial=[9]), "9"),
@@ -904,7 +904,7 @@ MODEL_CASES = [
     ("arena src shorter", lambda: arena_with(src=[0, 0, 1, 1]), "src|length|entries"),
     ("arena src 2-d", lambda: arena_with(src=[[0, 0, 1, 1, 2]]), "src"),
     ("arena dst float", lambda: arena_with(dst=[1.0, 0.0, 0.0, 2.0, 2.0]), "dst"),
-    ("arena owner 3", lambda: arena_with(owner=[1, 3, 1]), "owner"),
+    ("arena owner 4", lambda: arena_with(owner=[1, 4, 1]), "owner"),
     ("arena initial empty", lambda: arena_with(initial=[]), "initial"),
     ("arena initial missing state", lambda: arena_with(initial=[5]), "5"),
     ("arena obs mixes turns", lambda: arena_with(obs=[0, 0, 1]), "turn|mix|system|environment"),
@@ -1218,7 +1218,7 @@ FILE_CASES = {
     ),
     "obs float": FileCase(game_doc(states=state0(obs=0.5)).encode(), ss.FormatError, "obs"),
     "owner 1.0": FileCase(game_doc(states=state0(owner=1.0)).encode(), ss.FormatError, "owner"),
-    "owner 3": FileCase(game_doc(states=state0(owner=3)).encode(), ss.FormatError, "owner"),
+    "owner 4": FileCase(game_doc(states=state0(owner=4)).encode(), ss.FormatError, "owner"),
     "accepting 1": FileCase(
         game_doc(states=state0(accepting=1)).encode(), ss.FormatError, "accepting"
     ),

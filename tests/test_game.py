@@ -91,7 +91,7 @@ def test_observations_from_observable_predicates():
         (dict(initial=[]), "initial states is empty"),
         (dict(initial=[5]), "initial\\[0\\]: state 5 does not exist"),
         (dict(obs=[0, 0, 1]), "observation 0 holds system state 0 and environment state 1"),
-        (dict(owner=[1, 3, 1]), "owner must be 1"),
+        (dict(owner=[1, 4, 1]), "owner must be 1"),
         (dict(labels={"c": [0]}), "'c' is not a declared proposition"),
     ],
 )

@@ -57,7 +57,7 @@ BASE = json.loads((DATA / "tiny_game.json").read_text())
             r"transitions\[0\]\[2\]: state 9 does not exist",
         ),
         (lambda d: d.update(initial=[]), "initial: expected a non-empty array of state ids"),
-        (lambda d: d["states"][0].update(owner=3), r"states\[0\]\.owner"),
+        (lambda d: d["states"][0].update(owner=4), r"states\[0\]\.owner"),
         (lambda d: d.update(format="other"), "format"),
         (lambda d: d.update(kind="pond"), "kind"),
         (lambda d: d.update(transitions=[[0, 1]]), r"transitions\[0\]"),

@@ -165,7 +165,7 @@ DOCS: dict[str, Doc] = {
     "owner missing": Doc(drop("states", 3, "owner"), ("states", 3, "owner"), "missing key 'owner'"),
     "owner 1.0": Doc(put("states", 0, "owner", value=1.0), ("states", 0, "owner"), r"1\.0"),
     "owner true": Doc(put("states", 0, "owner", value=True), ("states", 0, "owner"), "true"),
-    "owner 3": Doc(put("states", 0, "owner", value=3), ("states", 0, "owner"), "must be 1 .* 2"),
+    "owner 4": Doc(put("states", 0, "owner", value=4), ("states", 0, "owner"), "must be 1 .* 2"),
     "owner 0": Doc(put("states", 1, "owner", value=0), ("states", 1, "owner"), "environment"),
     "owner a string": Doc(put("states", 0, "owner", value="1"), ("states", 0, "owner"), "string"),
     "owner null": Doc(put("states", 0, "owner", value=None), ("states", 0, "owner"), "null"),
@@ -212,7 +212,7 @@ DOCS: dict[str, Doc] = {
         put("transitions", 1, value=[0, "N"]), ("transitions", 1), r'\[src, "action", dst\]'
     ),
     "transition empty": Doc(put("transitions", 0, value=[]), ("transitions", 0), r"got \[\]"),
-    "transition long": Doc(put("transitions", 0, value=[0, "N", 1, 2]), ("transitions", 0), "dst"),
+    "transition long": Doc(put("transitions", 0, value=[0, "N", 1, 0.5, 2]), ("transitions", 0), "dst"),
     "transition an object": Doc(
         put("transitions", 0, value={"src": 0}), ("transitions", 0), "an object"
     ),

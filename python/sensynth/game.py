@@ -1,14 +1,16 @@
 """Arenas, games and the product G = M ⋉ A_φ.
 
-An :class:`Arena` is the paper's M: states owned by the system (player 1) or the environment
-(player 2), two action namespaces (both players may use the name ``N``), a deterministic
+An :class:`Arena` is the paper's M: states owned by the system (player 1), the environment
+(player 2, an adversary) or nature (:attr:`Player.RANDOM`, code 3: it moves to each successor
+with a positive probability, uniform unless ``prob`` gives them; a 2½-player game), two action
+namespaces (the system's, and the one the environment and nature share), a deterministic
 partial transition function, a *set* of initial states, atomic propositions, named predicates,
 an observation per state and sensing actions. The core owns and validates the model (built
 once through its model builder); the Python objects are views with numpy arrays and names.
 A :class:`Game` is a Büchi game: either the product of an arena with a deterministic Büchi
 automaton (built in Rust, reachable part only) or an explicit game read from a file.
 
-The turn is observable: an observation class never mixes system and environment states.
+The turn is observable: an observation class never mixes states of two owners.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ class Player(IntEnum):
 
     SYSTEM = _core.SYSTEM
     ENVIRONMENT = _core.ENVIRONMENT
+    #: Nature: moves to each successor with its probability (uniform unless given).
+    RANDOM = _core.RANDOM
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,14 @@ class SensorBank:
         if self.enabled is None or self.enable_key is None:
             return np.ones(len(self.truth_key), dtype=bool)
         return self.enabled[i][self.enable_key]
+
+
+def _prob_arg(prob: Any) -> Any:
+    """``prob`` for the core: None, or a float array (NaN where none is given)."""
+    if prob is None:
+        return None
+    p = np.asarray(prob)
+    return p if p.dtype.kind in "fiu" else np.asarray(prob, dtype=np.float64)
 
 
 def _spec(
@@ -159,8 +171,22 @@ class _TurnModel:
 
     @cached_property
     def owner(self) -> np.ndarray:
-        """Owner per state (1 system, 2 environment)."""
+        """Owner per state (1 system, 2 environment, 3 random)."""
         return _frozen(self.core.owner)
+
+    @cached_property
+    def prob(self) -> np.ndarray:
+        """Probability of every transition (CSR order).
+
+        A random state's moves carry theirs (uniform unless given; they sum to 1 per state),
+        every other transition 0.
+        """
+        return _frozen(self.core.prob)
+
+    @property
+    def has_random(self) -> bool:
+        """Does some state move at random (a 2½-player model)?"""
+        return bool(np.any(self.owner == Player.RANDOM))
 
     @cached_property
     def obs(self) -> np.ndarray:
@@ -266,13 +292,15 @@ class Arena(_TurnModel):
         predicates: Mapping[str, Any] | None = None,
         sensors: Sequence[Sensor] | SensorBank | None = None,
         state_names: Sequence[str] | None = None,
+        prob: Any = None,
     ) -> Arena:
         """Build an arena from numpy arrays.
 
         Args:
-            owner: Per state, 1 (system) or 2 (environment).
+            owner: Per state, 1 (system), 2 (environment) or 3 (random).
             src: Edge sources.
-            action: Edge actions: ids in the namespace of the source's owner, or names.
+            action: Edge actions: ids in the namespace of the source's owner (random states
+                use the environment's), or names.
             dst: Edge targets.
             sys_actions: System action names.
             env_actions: Environment action names.
@@ -286,11 +314,16 @@ class Arena(_TurnModel):
             predicates: Named state masks (also usable as sensor formulas).
             sensors: Sensing actions, as :class:`Sensor` objects or a :class:`SensorBank`.
             state_names: Optional names for display.
+            prob: Probability of each transition of a random state (NaN elsewhere, or where
+                a random state is uniform); a random state's probabilities are all given or
+                none, positive, and sum to 1 within 1e-6 (then normalised).
 
         Raises:
             ModelError: Inconsistent arrays, a transition to a missing state, two transitions
                 for one (state, action), an undeclared action, an observation mixing turns,
-                an empty initial set, a name declared twice.
+                an empty initial set, a name declared twice, a probability that is not
+                positive, on a state that is not random, or that does not sum to 1, a random
+                state without moves.
         """
         b = _spec(
             sys_actions=sys_actions,
@@ -304,7 +337,7 @@ class Arena(_TurnModel):
             sensors=sensors,
             state_names=state_names,
         )
-        b.edges(owner, src, action, dst)
+        b.edges(owner, src, action, dst, _prob_arg(prob))
         return cls(b.build_arena())
 
     @classmethod
@@ -323,6 +356,7 @@ class Arena(_TurnModel):
         predicates: Mapping[str, Any] | None = None,
         sensors: Sequence[Sensor] | SensorBank | None = None,
         state_names: Sequence[str] | None = None,
+        env_random: bool = False,
     ) -> Arena:
         """An arena of a system component and an environment component that move in turn.
 
@@ -332,7 +366,8 @@ class Arena(_TurnModel):
         (turn 1): a system move changes ``r`` and hands the turn over, an environment move
         changes ``w``. The transitions are generated in Rust, so arenas of hundreds of millions
         of transitions cost no Python arrays; the other arguments are as in
-        :meth:`from_arrays`.
+        :meth:`from_arrays`. With ``env_random`` the environment's turn states are random
+        (:attr:`Player.RANDOM`): its component moves uniformly over its enabled moves.
         """
         sn, en = np.asarray(sys_next), np.asarray(env_next)
         if sn.ndim != 2 or en.ndim != 2:
@@ -354,7 +389,7 @@ class Arena(_TurnModel):
             sensors=sensors,
             state_names=state_names,
         )
-        b.components(sn.shape[0], en.shape[0], sn.ravel(), en.ravel())
+        b.components(sn.shape[0], en.shape[0], sn.ravel(), en.ravel(), bool(env_random))
         return cls(b.build_arena())
 
     @classmethod
@@ -379,7 +414,8 @@ class Arena(_TurnModel):
         Args:
             initial: Initial states (hashable).
             successors: ``state -> [(action_name, next_state), ...]``.
-            owner: ``state -> 1 | 2`` (or :class:`Player`).
+            owner: ``state -> 1 | 2 | 3`` (or :class:`Player`); a random state (3) moves
+                uniformly.
             labels: ``state -> propositions true there``.
             props: All proposition names (default: those seen in ``labels``).
             observe: ``state -> observation`` (hashable); default: complete information.
@@ -429,10 +465,10 @@ class Arena(_TurnModel):
 
         def owner_of(s: Hashable) -> int:
             o = owner(s)
-            if o not in (Player.SYSTEM, Player.ENVIRONMENT) or isinstance(o, bool):
+            if o not in (Player.SYSTEM, Player.ENVIRONMENT, Player.RANDOM) or isinstance(o, bool):
                 raise ModelError(
                     f"from_successors(): owner({s!r}) returned {o!r}; "
-                    "owner must be 1 (system) or 2 (environment)"
+                    "owner must be 1 (system), 2 (environment) or 3 (random)"
                 )
             return int(o)
 
@@ -446,7 +482,7 @@ class Arena(_TurnModel):
             k += 1
         own = np.array([owner_of(s) for s in states], dtype=np.int64)
         used_sys = sorted({a for (q, a, _) in edges if own[q] == Player.SYSTEM})
-        used_env = sorted({a for (q, a, _) in edges if own[q] == Player.ENVIRONMENT})
+        used_env = sorted({a for (q, a, _) in edges if own[q] != Player.SYSTEM})
         lab_sets = [set(labels(s)) if labels else set() for s in states]
         props_l = list(props) if props is not None else sorted(set().union(*lab_sets))
         for st, ls in zip(states, lab_sets):
@@ -547,12 +583,14 @@ class Game(_TurnModel):
         state_names: Sequence[str] | None = None,
         doomed: Any = None,
         predicates: Mapping[str, Any] | None = None,
+        prob: Any = None,
     ) -> Game:
         """An explicit Büchi game (no arena, no automaton): states carry ``accepting``.
 
         ``doomed`` marks states lost for the system whoever owns them (as a product marks the
         states whose automaton is in a rejecting sink); ``predicates`` are named state masks
-        (usable as sensor formulas, kept by :func:`sensynth.save`).
+        (usable as sensor formulas, kept by :func:`sensynth.save`); ``owner`` and ``prob``
+        are as in :meth:`Arena.from_arrays` (3: a random state, moving by ``prob``).
         """
         b = _spec(
             sys_actions=sys_actions,
@@ -563,8 +601,18 @@ class Game(_TurnModel):
             sensors=sensors,
             state_names=state_names,
         )
-        b.edges(owner, src, action, dst)
+        b.edges(owner, src, action, dst, _prob_arg(prob))
         return cls(b.build_game(accepting, doomed))
+
+    def adversarial(self) -> Game:
+        """The same game with every random state read as the environment's.
+
+        Its solution answers the question of sure winning (what :func:`sensynth.solve`
+        answers on a game without random states).
+        """
+        core = self.core.adversarial()
+        arena = None if core.arena is None else Arena(core.arena)
+        return Game(core, arena=arena, automaton=self.automaton)
 
     @cached_property
     def accepting(self) -> np.ndarray:
@@ -610,9 +658,12 @@ class Game(_TurnModel):
 
     def action_id(self, player: Player | int, name: str) -> int:
         """Id of action ``name`` in ``player``'s namespace."""
-        if player not in (Player.SYSTEM, Player.ENVIRONMENT) or isinstance(player, bool):
+        if player not in (Player.SYSTEM, Player.ENVIRONMENT, Player.RANDOM) or isinstance(
+            player, bool
+        ):
             raise InvalidArgumentError(
-                f"action_id(): player must be 1 (system) or 2 (environment), got {player!r}"
+                "action_id(): player must be 1 (system), 2 (environment) or 3 (random), "
+                f"got {player!r}"
             )
         names = self.sys_actions if int(player) == Player.SYSTEM else self.env_actions
         try:

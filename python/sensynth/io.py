@@ -111,7 +111,7 @@ Version = Annotated[int, _exactly(VERSION, f" (this reader knows version {VERSIO
 
 @with_config(_FORBID)
 class _GameState(TypedDict):
-    owner: Annotated[StrictInt, Field(ge=1, le=2)]
+    owner: Annotated[StrictInt, Field(ge=1, le=3)]
     obs: NotRequired[Id]
     name: NotRequired[StrictStr]
     accepting: NotRequired[StrictBool]
@@ -120,7 +120,7 @@ class _GameState(TypedDict):
 
 @with_config(_FORBID)
 class _ArenaState(TypedDict):
-    owner: Annotated[StrictInt, Field(ge=1, le=2)]
+    owner: Annotated[StrictInt, Field(ge=1, le=3)]
     obs: NotRequired[Id]
     name: NotRequired[StrictStr]
     labels: NotRequired[Names]
@@ -184,7 +184,7 @@ _HOLDS = {
     ("states",): "an array of state objects",
     ("states", 0, "labels"): "an array of proposition names",
     ("initial",): "an array of state ids",
-    ("transitions",): 'an array of [src, "action", dst] transitions',
+    ("transitions",): 'an array of [src, "action", dst] (or [src, "action", dst, p]) transitions',
     ("sensors",): "an array of sensor objects",
     ("sensors", 0, "true"): "an array of state ids",
     ("sensors", 0, "enabled"): "an array of state ids",
@@ -261,9 +261,9 @@ def _describe(err: ErrorDetails, key: Key, kind: str, n: int | None) -> str:
     if v is None and t.endswith("_type") and key and key[-1] in optional:
         return "null is not a value here (leave the key out for its default)"
     if shape == ("transitions", 0) and t in ("tuple_type", "too_long", "transition"):
-        return f'expected [src, "action", dst], got {JSON.got(v)}'
+        return f'expected [src, "action", dst] or [src, "action", dst, p], got {JSON.got(v)}'
     if shape == ("states", 0, "owner") and t in _OWNER_ERRORS:
-        return f"must be 1 (system) or 2 (environment), got {JSON.got(v)}"
+        return f"must be 1 (system), 2 (environment) or 3 (random), got {JSON.got(v)}"
     if t in ("list_type", "dict_type") and shape in _HOLDS:
         return f"expected {_HOLDS[shape]}, got {JSON.got(v)}"
     if t == "too_short" and shape in _HOLDS:
@@ -541,20 +541,54 @@ def _parse(text: str, where: _Where) -> Any:
 
 @dataclass(frozen=True)
 class _Edges:
-    """The transitions of a document as arrays (sources, action names, targets)."""
+    """The transitions of a document as arrays.
+
+    Sources, action names, targets, and the probabilities of random states' moves (NaN where
+    none is given, None if none is).
+    """
 
     src: np.ndarray
     action: np.ndarray
     dst: np.ndarray
+    prob: np.ndarray | None = None
 
     @classmethod
-    def of(cls, doc: "_DocBase") -> "_Edges":
+    def of(cls, doc: "_DocBase", prob: np.ndarray | None = None) -> "_Edges":
         t = doc.transitions
         return cls(
             np.fromiter((x[0] for x in t), dtype=np.int64, count=len(t)),
             np.array([x[1] for x in t], dtype=object),
             np.fromiter((x[2] for x in t), dtype=np.int64, count=len(t)),
+            prob,
         )
+
+
+def _split_probabilities(raw: dict[str, Any], where: "_Where") -> np.ndarray | None:
+    """Take the probabilities (a 4th element) off the transitions of ``raw``, in place.
+
+    The rest of a transition is then checked by the schema as before; a probability must be
+    a number in (0, 1] (whether the state is random, and that its moves sum to 1, the core
+    checks). None when no transition has one.
+    """
+    trans = raw.get("transitions")
+    if not isinstance(trans, list):
+        return None
+    prob: np.ndarray | None = None
+    for i, t in enumerate(trans):
+        if not (isinstance(t, list) and len(t) == 4):
+            continue
+        p = t[3]
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0 < p <= 1:
+            raise where.error(
+                FormatError,
+                ("transitions", i, 3),
+                f"a probability must be a number in (0, 1], got {JSON.got(p)}",
+            )
+        if prob is None:
+            prob = np.full(len(trans), np.nan)
+        prob[i] = float(p)
+        trans[i] = t[:3]
+    return prob
 
 
 def _read(path: Any, op: str) -> tuple[_Where, _DocBase, _Edges]:
@@ -582,6 +616,7 @@ def _read(path: Any, op: str) -> tuple[_Where, _DocBase, _Edges]:
             f"{p}:{line}: expected a JSON object at the top level, got {JSON.type_name(raw)}"
         )
     n = _num_states(raw)
+    prob = _split_probabilities(raw, where)
     kind = "game"
     try:
         kind = _HeaderDoc.model_validate(raw).kind
@@ -590,7 +625,7 @@ def _read(path: Any, op: str) -> tuple[_Where, _DocBase, _Edges]:
         raise _schema_error(
             e, where, lambda err, key, _: _describe(err, key, kind, n), _clean_loc, (), _errors(e)
         ) from None
-    edges = _Edges.of(doc)
+    edges = _Edges.of(doc, prob)
     _check_states(doc, edges, where)
     return where, doc, edges
 
@@ -653,6 +688,7 @@ def _model_args(doc: _DocBase, edges: _Edges) -> dict[str, Any]:
     owner = np.array([s["owner"] for s in states], dtype=np.uint8)
     # A player's actions are the names used at its states, in the order of first use.
     at_sys = owner[edges.src] == int(Player.SYSTEM)
+    # (Random states name their moves in the environment's namespace.)
     sys_actions = list(dict.fromkeys(edges.action[at_sys].tolist()))
     env_actions = list(dict.fromkeys(edges.action[~at_sys].tolist()))
     # Absent optional keys take their documented defaults: obs i, name "i", everywhere.
@@ -661,6 +697,7 @@ def _model_args(doc: _DocBase, edges: _Edges) -> dict[str, Any]:
         "src": edges.src,
         "action": edges.action,
         "dst": edges.dst,
+        "prob": edges.prob,
         "sys_actions": sys_actions,
         "env_actions": env_actions,
         "initial": np.array(doc.initial, dtype=np.int64),
@@ -788,10 +825,19 @@ def game_to_dict(game: Game) -> dict[str, Any]:
     ]
     for q in np.flatnonzero(game.doomed).tolist():
         states[q]["doomed"] = True
-    trans = [
+    trans: list[list[Any]] = [
         [s, (sysn if owner[s] == Player.SYSTEM else envn)[a], d]
         for s, a, d in zip(src.tolist(), act.tolist(), dst.tolist())
     ]
+    if game.has_random:
+        # A random state's probabilities are written unless they are uniform (the default).
+        prob, offsets = game.prob, game.offsets
+        for q in np.flatnonzero(owner == Player.RANDOM).tolist():
+            lo, hi = int(offsets[q]), int(offsets[q + 1])
+            row = prob[lo:hi]
+            if hi > lo and not np.all(row == row[0]):
+                for e in range(lo, hi):
+                    trans[e].append(float(prob[e]))
     predicates = {
         name: np.flatnonzero(game.predicate(name)).tolist() for name in game.predicate_names
     }

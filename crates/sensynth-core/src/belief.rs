@@ -7,7 +7,8 @@
 //! Update law, with o the observation received:
 //! - initial: B₀ = {q₀ ∈ Q₀ | Obs(q₀) = o};
 //! - after system action a: B' = o ∩ {T(q, a) | q ∈ B};
-//! - after an environment move: B' = o ∩ {T(q, σ) | q ∈ B, σ ∈ Σ₂};
+//! - after an environment move (or nature's, at a random state): B' = o ∩ {T(q, σ) | q ∈ B,
+//!   σ ∈ Σ₂} (beliefs are supports: every move of positive probability is kept);
 //! - after sensing φ with answer v: B' = B ∩ ⟦φ⟧ if v, else B \ ⟦φ⟧.
 //!
 //! An empty result (an observation the model says is impossible) is the error
@@ -136,13 +137,9 @@ impl Belief {
         self.observe(game, post, obs)
     }
 
-    /// B' after an environment move and observation `obs`.
+    /// B' after an environment (or nature's) move and observation `obs`.
     pub fn after_env_move(&self, game: &Game, obs: u32) -> Result<Belief> {
-        if let Some(&q) = self
-            .states()
-            .iter()
-            .find(|&&q| game.owner(q) != Player::Environment)
-        {
+        if let Some(&q) = self.states().iter().find(|&&q| game.owner(q).is_system()) {
             return Err(Error::invalid(format!("env_moved(): state {q} of the belief is not an environment state (not the environment's turn)")));
         }
         self.observe(game, self.post(game, None), obs)

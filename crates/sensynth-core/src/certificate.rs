@@ -1,12 +1,16 @@
 //! The certificate check of a [`Solution`]: what it claims about the winning side, read off the
 //! game edge by edge without reusing the solver.
 //!
-//! Checked: Win₁ is closed under environment moves; every system state of Win₁ has a WS move
-//! that stays in Win₁; ranks are defined exactly on Win₁ with rank 0 exactly on F ∩ Win₁; WS
-//! strictly lowers the rank outside W₀ and every environment move does too; `allowed` is
-//! exactly the set of edges into Win₁; the complement of Win₁ is closed under system moves and
-//! every environment state there has a move staying outside (or is doomed: lost by definition). Together: WS is sure-winning from
-//! Win₁ (no cycle under WS avoids F, and no play leaves Win₁).
+//! Checked: Win₁ is closed under environment and random moves; every system state of Win₁ has
+//! a WS move that stays in Win₁; ranks are defined exactly on Win₁ with rank 0 exactly on
+//! F ∩ Win₁; outside W₀, WS strictly lowers the rank, every environment move does too, and
+//! some move of every random state does; `allowed` is exactly the set of edges into Win₁; the
+//! complement of Win₁ is closed under system moves and every environment or random state there
+//! has a move staying outside (or is doomed: lost by definition). Together: WS is
+//! sure-winning from Win₁ when no state is random (no cycle under WS avoids F, and no play
+//! leaves Win₁), and almost-sure winning otherwise (no play leaves Win₁, and from every state
+//! F is reached within m moves with probability at least p_min^m, whatever the environment
+//! does, so it is visited infinitely often with probability 1).
 
 use crate::game::{Game, Player};
 use crate::solve::Solution;
@@ -74,6 +78,14 @@ pub fn check_solution(sol: &Solution) -> Result<(), String> {
                     }
                 }
             }
+            (Player::Random, true) => {
+                if g.out(q).any(|(_, _, d)| !sol.win.contains(d as usize)) {
+                    return Err(format!("random state {q} can leave Win1"));
+                }
+                if r > 0 && !g.out(q).any(|(_, _, d)| rank(d) < r) {
+                    return Err(format!("random state {q}: no move lowers rank {r}"));
+                }
+            }
             (Player::System, false) => {
                 if sol.strategy(q).is_some() {
                     return Err(format!(
@@ -84,10 +96,11 @@ pub fn check_solution(sol: &Solution) -> Result<(), String> {
                     return Err(format!("system state {q} outside Win1 can move into Win1"));
                 }
             }
-            (Player::Environment, false) => {
+            (p @ (Player::Environment | Player::Random), false) => {
                 if !game.is_doomed(q) && !g.out(q).any(|(_, _, d)| !sol.win.contains(d as usize)) {
                     return Err(format!(
-                        "environment state {q} outside Win1 cannot stay outside"
+                        "{} state {q} outside Win1 cannot stay outside",
+                        p.name()
                     ));
                 }
             }
@@ -112,6 +125,7 @@ mod tests {
                 src: vec![0, 0, 1, 2],
                 action: Actions::Ids(vec![0, 1, 0, 0]),
                 dst: vec![1, 2, 0, 2],
+                prob: None,
             },
             sys_actions: vec!["a".into(), "b".into()],
             env_actions: vec!["x".into()],

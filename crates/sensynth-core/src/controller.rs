@@ -426,7 +426,7 @@ pub fn export(controller: &mut Controller, max_nodes: u64) -> Result<ControllerM
         let b = node.belief.clone();
         let choice = match node.turn {
             Player::System => Some(controller.choose(&b)?),
-            Player::Environment => None,
+            Player::Environment | Player::Random => None,
         };
         let out = branches(&game, &b, choice.as_ref())?;
         let mut edges = Vec::with_capacity(out.len());

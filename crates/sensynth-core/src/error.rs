@@ -37,23 +37,37 @@ pub enum Error {
         /// Action name.
         action: String,
     },
-    /// An observation class that holds both system and environment states.
-    #[error("observation {obs} holds system state {system_state} and environment state {environment_state}; the turn must be observable")]
+    /// An observation class that holds states of two owners.
+    #[error("observation {obs} holds {first_owner} state {first} and {second_owner} state {second}; the turn must be observable")]
     MixedObservation {
         /// Observation id.
         obs: u32,
-        /// A system state in it.
-        system_state: u32,
-        /// An environment state in it.
-        environment_state: u32,
+        /// A state in it (the system's, when one of the two is).
+        first: u32,
+        /// Its owner.
+        first_owner: &'static str,
+        /// A state of another owner in it.
+        second: u32,
+        /// Its owner.
+        second_owner: &'static str,
     },
-    /// An owner code other than 1 (system) or 2 (environment).
-    #[error("state {state}: owner must be 1 (system) or 2 (environment), got {code}")]
+    /// An owner code other than 1 (system), 2 (environment) or 3 (random).
+    #[error("state {state}: owner must be 1 (system), 2 (environment) or 3 (random), got {code}")]
     BadOwner {
         /// The state.
         state: usize,
         /// The code given.
         code: i64,
+    },
+    /// A transition probability that is not a distribution of a random state: not positive,
+    /// given on a state that is not random, given for some of a state's moves only, or not
+    /// summing to 1; also a random state without moves.
+    #[error("{context}: {msg}")]
+    BadProbability {
+        /// Where (the transition or the state).
+        context: String,
+        /// What is wrong.
+        msg: String,
     },
     /// An id outside its range (an observation, a sensor key).
     #[error("{what}: {value} is not a valid id (expected 0..{limit})")]

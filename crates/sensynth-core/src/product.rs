@@ -407,6 +407,11 @@ pub fn product_with(
     }
     initial.sort_unstable();
     initial.dedup();
+    let num_random = if g.has_random() {
+        owner.iter().filter(|&&p| p == Player::Random).count()
+    } else {
+        0
+    };
     let graph = TurnGraph {
         owner,
         obs,
@@ -414,6 +419,10 @@ pub fn product_with(
         graph: csr,
         sys_actions: g.sys_actions.clone(),
         env_actions: g.env_actions.clone(),
+        // A row keeps its arena row's order: the probabilities are the arena's
+        // (`Game::probability`).
+        prob: None,
+        num_random,
     };
     phases.done("owners, observations, acceptance");
     let sensors = arena.sensors.lift(arena_state.clone());

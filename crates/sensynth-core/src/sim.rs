@@ -48,6 +48,34 @@ impl Environment for UniformEnvironment {
     }
 }
 
+/// The move of the random state `q` drawn by its probabilities (inverse CDF over its row;
+/// uniform rows draw like [`UniformEnvironment`]); `None` if it has no move.
+pub fn random_move(game: &Game, q: u32, rng: &mut ChaCha8Rng) -> Option<u32> {
+    let g = &game.graph.graph;
+    let r = g.edges(q);
+    if r.is_empty() {
+        return None;
+    }
+    let has_prob = game.graph.prob.is_some()
+        || game
+            .origin
+            .as_ref()
+            .is_some_and(|o| o.arena.graph.prob.is_some());
+    if !has_prob {
+        return Some(g.action(r.start + rng.random_range(0..r.len())));
+    }
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    for e in r.clone() {
+        acc += game.probability(q, e);
+        if u < acc {
+            return Some(g.action(e));
+        }
+    }
+    // Rounding left u above the last partial sum.
+    Some(g.action(r.end - 1))
+}
+
 /// Greedy on a score per game state: moves to a successor of least score (for example the
 /// distance between the Wumpus and the robot), ties broken uniformly.
 pub struct GreedyEnvironment {
@@ -274,12 +302,19 @@ pub fn simulate(
                     }
                 }
             }
-            Player::Environment => {
+            who @ (Player::Environment | Player::Random) => {
                 if game.is_doomed(q) {
                     t.stopped = Some(format!("the play is lost at state {q} (doomed: the automaton is in a rejecting sink)"));
                     break;
                 }
-                let Some(a) = env.choose(game, q, &mut rng)? else {
+                // Nature moves by its probabilities; the environment policy drives only the
+                // adversary's states.
+                let choice = if who == Player::Random {
+                    random_move(game, q, &mut rng)
+                } else {
+                    env.choose(game, q, &mut rng)?
+                };
+                let Some(a) = choice else {
                     t.stopped = Some(format!("the environment has no move at state {q}"));
                     break;
                 };

@@ -54,7 +54,8 @@ fn naive_win(g: &Game) -> Vec<bool> {
         (0..n as u32)
             .map(|q| match g.owner(q) {
                 Player::System => gr.edges(q).any(|e| x[gr.dst(e) as usize]),
-                Player::Environment => gr.edges(q).all(|e| x[gr.dst(e) as usize]),
+                // (These games have no random states.)
+                Player::Environment | Player::Random => gr.edges(q).all(|e| x[gr.dst(e) as usize]),
             })
             .collect()
     };

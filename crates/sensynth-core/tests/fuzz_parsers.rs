@@ -647,6 +647,7 @@ fn random_spec(rng: &mut ChaCha8Rng) -> ModelSpec {
             src: (0..m).map(|_| id(rng, n)).collect(),
             action,
             dst: (0..len(rng, m)).map(|_| id(rng, n)).collect(),
+            prob: None,
         }
     } else {
         let (r, k) = (rng.random_range(0..4usize), rng.random_range(0..4usize));
@@ -666,6 +667,7 @@ fn random_spec(rng: &mut ChaCha8Rng) -> ModelSpec {
             num_env: k,
             sys_next: table(rng, r, sys_actions.len(), r),
             env_next: table(rng, k, env_actions.len(), k),
+            env_random: rng.random_bool(0.5),
         }
     };
     let n_all = match &transitions {

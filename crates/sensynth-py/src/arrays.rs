@@ -71,6 +71,24 @@ pub fn int_ids(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
     Ok(a.as_array().to_vec())
 }
 
+/// Numbers (a 1-d real or integer array-like) as `f64`; NaN where none is given.
+pub fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    let (arr, kind, shape) = as_array(obj)?;
+    let size: usize = shape.iter().product();
+    if size == 0 && shape.len() <= 1 {
+        return Ok(Vec::new());
+    }
+    if shape.len() != 1 || !(kind == "f" || kind == "i" || kind == "u") {
+        return Err(model_error(format!(
+            "{what}: expected a 1-d array of numbers, got {}",
+            describe(&arr, &shape)
+        )));
+    }
+    let a = arr.call_method1("astype", ("float64",))?;
+    let a: PyReadonlyArray1<'_, f64> = a.extract()?;
+    Ok(a.as_array().to_vec())
+}
+
 /// A 1-d bool array as flags, or None when `obj` is not a bool array.
 pub fn bools(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<bool>>> {
     if obj.is_instance_of::<pyo3::types::PyString>() {

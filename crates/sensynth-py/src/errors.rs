@@ -13,6 +13,7 @@ fn class_of(e: &Error) -> &'static str {
         | Error::MixedObservation { .. }
         | Error::EmptyInitial
         | Error::BadOwner { .. }
+        | Error::BadProbability { .. }
         | Error::BadId { .. }
         | Error::LengthMismatch { .. }
         | Error::DuplicateName { .. }

@@ -1,6 +1,6 @@
 //! Bindings of model specs, arenas, automata and games: convert, call the core, wrap.
 
-use crate::arrays::{bools, int_ids, names_or_ids, state_arg};
+use crate::arrays::{bools, floats, int_ids, names_or_ids, state_arg};
 use crate::errors::IntoPy;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -40,6 +40,7 @@ impl ModelBuilder {
                     src: vec![],
                     action: Actions::Ids(vec![]),
                     dst: vec![],
+                    prob: None,
                 },
                 sys_actions,
                 env_actions,
@@ -53,13 +54,16 @@ impl ModelBuilder {
         }
     }
 
-    /// Explicit transitions: owner codes, then (src, action ids or names, dst).
+    /// Explicit transitions: owner codes, then (src, action ids or names, dst) and optionally
+    /// the probability of every transition (NaN where none is given).
+    #[pyo3(signature = (owner, src, action, dst, prob=None))]
     fn edges(
         &mut self,
         owner: &Bound<'_, PyAny>,
         src: &Bound<'_, PyAny>,
         action: &Bound<'_, PyAny>,
         dst: &Bound<'_, PyAny>,
+        prob: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let action = match names_or_ids(action, "action")? {
             Ok(names) => Actions::Names(names),
@@ -70,23 +74,28 @@ impl ModelBuilder {
             src: int_ids(src, "src")?,
             action,
             dst: int_ids(dst, "dst")?,
+            prob: prob.map(|p| floats(p, "prob")).transpose()?,
         };
         Ok(())
     }
 
-    /// Two components moving in turn: row-major move tables with -1 where not enabled.
+    /// Two components moving in turn: row-major move tables with -1 where not enabled; the
+    /// environment's component moves uniformly at random if `env_random`.
+    #[pyo3(signature = (num_sys, num_env, sys_next, env_next, env_random=false))]
     fn components(
         &mut self,
         num_sys: usize,
         num_env: usize,
         sys_next: &Bound<'_, PyAny>,
         env_next: &Bound<'_, PyAny>,
+        env_random: bool,
     ) -> PyResult<()> {
         self.spec.transitions = Transitions::Components {
             num_sys,
             num_env,
             sys_next: int_ids(sys_next, "sys_next")?,
             env_next: int_ids(env_next, "env_next")?,
+            env_random,
         };
         Ok(())
     }
@@ -213,6 +222,21 @@ fn edge_arrays<'py>(py: Python<'py>, g: &sensynth_core::game::Csr) -> EdgeArrays
     )
 }
 
+/// [`sensynth_core::game::TurnGraph::probability`] of every edge, 0 off random states.
+fn edge_probabilities(g: &sensynth_core::game::TurnGraph) -> Vec<f64> {
+    let mut p = vec![0.0; g.num_edges()];
+    if g.has_random() {
+        for q in 0..g.num_states() as u32 {
+            if g.owner[q as usize] == Player::Random {
+                for e in g.graph.edges(q) {
+                    p[e] = g.probability(q, e);
+                }
+            }
+        }
+    }
+    p
+}
+
 fn owner_codes(owner: &[Player]) -> Vec<u8> {
     owner.iter().map(|&p| p as u8).collect()
 }
@@ -234,6 +258,13 @@ impl Arena {
     #[getter]
     fn owner<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         PyArray1::from_vec(py, owner_codes(&self.inner.graph.owner))
+    }
+
+    /// The probability of every edge (CSR order): a random state's move its probability,
+    /// any other edge 0.
+    #[getter]
+    fn prob<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, edge_probabilities(&self.inner.graph))
     }
 
     /// Observation per state.
@@ -632,5 +663,36 @@ impl Game {
     /// Do the two games share their play (they differ at most in their sensors)?
     fn same_play(&self, other: &Game) -> bool {
         self.inner.same_play(&other.inner)
+    }
+
+    /// Does some state move at random?
+    #[getter]
+    fn has_random(&self) -> bool {
+        self.inner.has_random()
+    }
+
+    /// The probability of every edge (CSR order): a random state's move its probability,
+    /// any other edge 0.
+    #[getter]
+    fn prob<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let g = &self.inner;
+        let mut p = vec![0.0; g.num_edges()];
+        if g.has_random() {
+            for q in 0..g.num_states() as u32 {
+                if g.owner(q) == Player::Random {
+                    for e in g.graph.graph.edges(q) {
+                        p[e] = g.probability(q, e);
+                    }
+                }
+            }
+        }
+        PyArray1::from_vec(py, p)
+    }
+
+    /// The same game with every random state the environment's (the sure-winning reading).
+    fn adversarial(&self) -> Game {
+        Game {
+            inner: Arc::new(self.inner.adversarial()),
+        }
     }
 }

@@ -76,6 +76,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "ENVIRONMENT",
         sensynth_core::game::Player::Environment as u8,
     )?;
+    m.add("RANDOM", sensynth_core::game::Player::Random as u8)?;
     Ok(())
 }
 

@@ -12,7 +12,8 @@ use std::collections::VecDeque;
 /// How a configuration's successors are chosen.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Kind {
-    /// The system's randomisation picks (f_P's support, or the dead-end fallback).
+    /// Chance picks: the system's randomisation (f_P's support, or the dead-end fallback),
+    /// or nature at a random state (every successor has a positive probability).
     Random,
     /// One successor: the answer of the sensing action at the true state.
     Deterministic,
@@ -184,7 +185,12 @@ fn environment_branches(game: &Game, q: u32, b: &Belief) -> Result<(Kind, Vec<Br
             step(StepKind::Environment, g.action(e), None, game, q2),
         ));
     }
-    Ok((Kind::Adversarial, out))
+    let kind = if game.owner(q) == Player::Random {
+        Kind::Random
+    } else {
+        Kind::Adversarial
+    };
+    Ok((kind, out))
 }
 
 /// Explore every configuration reachable under `controller`'s composite strategy, at most
@@ -223,7 +229,7 @@ pub fn explore(controller: &mut Controller, max_configurations: u64) -> Result<C
         let bi = cl.belief[c as usize] as usize;
         let b = cl.beliefs[bi].clone();
         let (kind, branches) = match game.owner(q) {
-            Player::Environment => environment_branches(&game, q, &b)?,
+            Player::Environment | Player::Random => environment_branches(&game, q, &b)?,
             Player::System => {
                 let choice = match &cl.choice[bi] {
                     Some(ch) => ch.clone(),

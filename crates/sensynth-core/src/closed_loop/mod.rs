@@ -11,12 +11,15 @@
 //! - [`Choice::Fallback`] (a dead end: Assumption 1 fails) one random branch per action of
 //!   allow(B); [`Choice::Stuck`] a losing stop;
 //! - at an environment configuration, one *adversarial* branch per enabled move (a doomed
-//!   state is a losing stop, a state without moves a winning one).
+//!   state is a losing stop, a state without moves a winning one);
+//! - at a random state's configuration, one *random* branch per move: nature takes each with
+//!   a positive probability, so only the support matters to the almost-sure question.
 //!
 //! Reported: the number of configurations; whether no dead end is reachable (with a shortest
 //! counterexample otherwise, breadth first so it has the fewest steps); and whether the task
 //! holds almost surely against every environment behaviour. The latter is exact: in the Markov
-//! decision process where the environment chooses and the system's randomisation is chance,
+//! decision process where the environment chooses and the system's randomisation and nature
+//! are chance (an end component keeps every branch of a random configuration inside),
 //! the environment can avoid F forever with positive probability iff a losing stop is
 //! reachable or some end component inside the configurations whose true state is not in F is
 //! reachable ([`end_components`]). A configuration budget bounds the exploration; past it the

@@ -5,11 +5,13 @@
 //! For a set W of knowledge sets, Allow(K, W) holds the moves of a system set K all of whose
 //! outcomes are in W. The fixpoint starts from every reachable set without a doomed state
 //! and repeats:
-//! 1. safety: drop a system set with Allow(K, W) = ∅ and an environment set with an outcome
-//!    outside W, until none is dropped;
+//! 1. safety: drop a system set with Allow(K, W) = ∅ and an environment or random set with
+//!    an outcome outside W, until none is dropped;
 //! 2. positive attractor on configurations: X₀ = {(q, K) | q ∈ F, or q an environment state
 //!    without moves}; a system configuration joins when some move of Allow(K, W) leads it
-//!    into X, an environment configuration when all its successors are in X;
+//!    into X, an environment configuration when all its successors are in X, a random one
+//!    (POMDP semantics: nature takes each successor with positive probability) when some
+//!    successor is in X;
 //! 3. drop every K with a configuration outside X; stop when none is dropped.
 //!
 //! At the fixpoint, playing uniformly over Allow(K, W) keeps the play in W and reaches F
@@ -97,7 +99,7 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
         if !is_doomed {
             let choices: Vec<Option<Move>> = match kg.owner(&k) {
                 Player::System => kg.moves(&k).into_iter().map(Some).collect(),
-                Player::Environment => vec![None],
+                Player::Environment | Player::Random => vec![None],
             };
             for mv in choices {
                 let outs = kg.outcomes(&k, &[], mv, false);
@@ -195,7 +197,7 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
                 }
                 move_ok[s][m] = false;
                 ok_count[s] -= 1;
-                if owner[s] == Player::Environment || ok_count[s] == 0 {
+                if !owner[s].is_system() || ok_count[s] == 0 {
                     alive[s] = false;
                     dead.push(s as u32);
                 }
@@ -240,6 +242,8 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
                         missing[c] -= 1;
                         missing[c] == 0
                     }
+                    // Nature takes this successor with positive probability.
+                    Player::Random => true,
                 };
                 if join {
                     in_x[c] = true;

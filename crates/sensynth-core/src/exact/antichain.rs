@@ -22,7 +22,6 @@
 
 use super::knowledge::KnowledgeGame;
 use super::Budget;
-use crate::game::Player;
 use std::collections::VecDeque;
 
 /// One element (K, O): 2w words, K in the first w, O in the last w (class-local bits).
@@ -190,7 +189,8 @@ fn choices(kg: &KnowledgeGame<'_>, cl: &Classes) -> Vec<Vec<Choice>> {
         .map(|c| {
             let qs = &cl.members[c];
             let full = cl.bits(c, qs);
-            if g.owner(qs[0]) == Player::Environment {
+            // Sure winning: nature is read as an adversary.
+            if !g.owner(qs[0]).is_system() {
                 return vec![Choice {
                     conjuncts: post(c, &full, None),
                     domain: full,

@@ -76,7 +76,7 @@ pub fn step(
     let kg = KnowledgeGame::new(game, sensing);
     let owner = kg.owner(k);
     match (owner, mv) {
-        (Player::Environment, Some(_)) => {
+        (Player::Environment | Player::Random, Some(_)) => {
             return Err(Error::invalid(
                 "step(): the knowledge set holds environment states: not the system's turn",
             ))

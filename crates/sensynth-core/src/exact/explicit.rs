@@ -74,7 +74,8 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<ExplicitS
         if !is_doomed {
             let choices: Vec<Option<Move>> = match kg.owner(&k) {
                 Player::System => kg.moves(&k).into_iter().map(Some).collect(),
-                Player::Environment => vec![None],
+                // Sure winning: nature is read as an adversary.
+                Player::Environment | Player::Random => vec![None],
             };
             for mv in choices {
                 for (k2, o2) in kg.outcomes(&k, &o, mv, true) {

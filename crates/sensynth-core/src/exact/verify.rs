@@ -201,9 +201,9 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
         let m = ex.memories[ex.memory[c as usize] as usize].clone();
         let mut branches: Vec<(u32, Memory, Step)> = Vec::new();
         let kind = match game.owner(q) {
-            Player::Environment if game.is_doomed(q) => Kind::Loss,
+            Player::Environment | Player::Random if game.is_doomed(q) => Kind::Loss,
             Player::Environment if game.graph.graph.degree(q) == 0 => Kind::Win,
-            Player::Environment => {
+            who @ (Player::Environment | Player::Random) => {
                 let g = &game.graph.graph;
                 for e in g.edges(q) {
                     let q2 = g.dst(e);
@@ -214,7 +214,12 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
                         step(&game, StepKind::Environment, g.action(e), None, q2),
                     ));
                 }
-                Kind::Adversarial
+                // Nature's branches are chance: an end component keeps them all.
+                if who == Player::Random {
+                    Kind::Random
+                } else {
+                    Kind::Adversarial
+                }
             }
             Player::System if game.is_doomed(q) => Kind::Loss,
             Player::System => {
@@ -308,7 +313,7 @@ pub fn simulate_exact(strategy: ExactStrategy<'_>, steps: u64, seed: u64) -> Res
     let g = &game.graph.graph;
     for _ in 0..steps {
         let lands = match game.owner(q) {
-            Player::Environment => {
+            who @ (Player::Environment | Player::Random) => {
                 if game.is_doomed(q) {
                     run.stopped = Some("a doomed state was reached".into());
                     break;
@@ -318,7 +323,13 @@ pub fn simulate_exact(strategy: ExactStrategy<'_>, steps: u64, seed: u64) -> Res
                     run.stopped = Some("the environment has no move".into());
                     break;
                 }
-                let e = r.start + rng.random_range(0..r.len());
+                // Nature by its probabilities, the environment uniformly.
+                let a = if who == Player::Random {
+                    crate::sim::random_move(&game, q, &mut rng).unwrap_or(g.action(r.start))
+                } else {
+                    g.action(r.start + rng.random_range(0..r.len()))
+                };
+                let e = g.edges(q).find(|&e| g.action(e) == a).unwrap_or(r.start);
                 q = g.dst(e);
                 m = strategy.step(&m, None, game.graph.obs[q as usize])?;
                 run.environment_moves += 1;

@@ -141,6 +141,9 @@ pub struct Components {
     pub sys_actions: Vec<String>,
     /// Environment action names.
     pub env_actions: Vec<String>,
+    /// Who moves the environment's component: [`Player::Environment`] (an adversary) or
+    /// [`Player::Random`] (uniformly at random over its enabled moves).
+    pub env_owner: super::Player,
 }
 
 impl Components {
@@ -177,18 +180,31 @@ impl Components {
             ..self.clone()
         });
         let graph = self.rows()?.with_components(tables);
+        if self.env_owner == Player::System {
+            return Err(Error::invalid(
+                "components: the environment's component cannot be owned by the system",
+            ));
+        }
         let mut owner = vec![Player::System; n];
-        owner[r * k..].fill(Player::Environment);
+        owner[r * k..].fill(self.env_owner);
         check_observations(&owner, &obs)?;
         let init = super::initial_states(initial, n)?;
-        Ok(TurnGraph {
+        let g = TurnGraph {
             owner,
             obs,
             initial: init,
             graph,
             sys_actions: self.sys_actions,
             env_actions: self.env_actions,
-        })
+            prob: None,
+            num_random: if self.env_owner == Player::Random {
+                r * k
+            } else {
+                0
+            },
+        };
+        g.check_random_moves()?;
+        Ok(g)
     }
 
     /// The rows of [`Components::turn_graph`]: system state (x, w) (id x·K + w) moves by
@@ -424,6 +440,7 @@ mod tests {
                 env_next: table(k, nb, k),
                 sys_actions: (0..na).map(|a| format!("a{a}")).collect(),
                 env_actions: (0..nb).map(|b| format!("b{b}")).collect(),
+                env_owner: crate::game::Player::Environment,
             };
             let n = 2 * r * k;
             let obs = (0..n as u32)

@@ -1,10 +1,12 @@
 //! Turn-based graphs: the arena M (states labelled with propositions) and the game G (states
 //! marked accepting), both over one validated [`TurnGraph`] stored as CSR.
 //!
-//! Conventions: each state is owned by [`Player::System`] (player 1) or
-//! [`Player::Environment`] (player 2); each player has its own action namespace, so both may
-//! use the name `N`; the transition function is deterministic and partial; a state with no
-//! enabled move is a loss for the player who must move there.
+//! Conventions: each state is owned by [`Player::System`] (player 1), [`Player::Environment`]
+//! (player 2, an adversary) or [`Player::Random`] (nature: it moves to each of its successors
+//! with a positive probability, uniform unless given); the system has its own action
+//! namespace, the environment and nature share the other, so both sides may use the name `N`;
+//! the transition function is deterministic and partial; a state with no enabled move is a
+//! loss for the player who must move there (a random state must have a move).
 
 pub mod arena;
 pub mod graph;
@@ -30,16 +32,19 @@ use std::sync::Arc;
 pub enum Player {
     /// The controlled robot, player 1.
     System = 1,
-    /// The environment, player 2.
+    /// The environment, player 2: an adversary.
     Environment = 2,
+    /// Nature: moves to each successor with its probability (a 2½-player game).
+    Random = 3,
 }
 
 impl Player {
-    /// Player from its number (1 system, 2 environment).
+    /// Player from its number (1 system, 2 environment, 3 random).
     pub fn from_code(code: u8) -> Option<Player> {
         match code {
             1 => Some(Player::System),
             2 => Some(Player::Environment),
+            3 => Some(Player::Random),
             _ => None,
         }
     }
@@ -49,20 +54,20 @@ impl Player {
         match self {
             Player::System => "system",
             Player::Environment => "environment",
+            Player::Random => "random",
         }
     }
 
-    /// The other player.
-    pub fn opponent(self) -> Player {
-        match self {
-            Player::System => Player::Environment,
-            Player::Environment => Player::System,
-        }
+    /// Is this the system's turn?
+    #[inline]
+    pub fn is_system(self) -> bool {
+        self == Player::System
     }
 }
 
 /// The validated turn structure shared by arenas and games: owners, observations, initial set,
-/// the deterministic transition function as CSR, and the two action namespaces.
+/// the deterministic transition function as CSR, the two action namespaces, and the
+/// probabilities of the random states' moves.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct TurnGraph {
     /// Owner of every state.
@@ -75,11 +80,22 @@ pub struct TurnGraph {
     pub graph: Csr,
     /// System action names.
     pub sys_actions: Vec<String>,
-    /// Environment action names.
+    /// Environment action names (also those of the random states).
     pub env_actions: Vec<String>,
+    /// Probability of every edge in CSR order where some random state's probabilities were
+    /// given (an edge of another owner holds 0); `None`: every random state is uniform.
+    #[serde(default)]
+    pub prob: Option<Vec<f64>>,
+    /// Number of random states.
+    #[serde(default)]
+    pub num_random: usize,
 }
 
-/// Owner codes (1 or 2) to players, with the first bad index reported.
+/// How far a random state's probabilities may sum from 1 before they are refused; within it
+/// they are normalised (divided by their sum).
+pub const PROBABILITY_TOLERANCE: f64 = 1e-6;
+
+/// Owner codes (1, 2 or 3) to players, with the first bad index reported.
 pub fn owners_from_codes(codes: &[i64]) -> Result<Vec<Player>> {
     codes
         .iter()
@@ -94,9 +110,10 @@ pub fn owners_from_codes(codes: &[i64]) -> Result<Vec<Player>> {
 }
 
 impl TurnGraph {
-    /// Validate and build. Errors: length mismatches, an edge to or from a missing state, an
-    /// action not declared for the source's owner, two edges for one (state, action), an
-    /// observation mixing owners, an empty or out-of-range initial set.
+    /// Validate and build (random states uniform). Errors: length mismatches, an edge to or
+    /// from a missing state, an action not declared for the source's owner, two edges for one
+    /// (state, action), an observation mixing owners, an empty or out-of-range initial set, a
+    /// random state without moves.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         owner: Vec<Player>,
@@ -105,6 +122,24 @@ impl TurnGraph {
         src: &[u32],
         action: &[u32],
         dst: &[u32],
+        sys_actions: Vec<String>,
+        env_actions: Vec<String>,
+    ) -> Result<TurnGraph> {
+        let (s, a) = (sys_actions, env_actions);
+        TurnGraph::with_probabilities(owner, obs, initial, src, action, dst, None, s, a)
+    }
+
+    /// [`TurnGraph::new`] with `prob` (one entry per edge, NaN where none is given), checked
+    /// as [`edge_probabilities`] says.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_probabilities(
+        owner: Vec<Player>,
+        obs: Vec<u32>,
+        initial: &[u32],
+        src: &[u32],
+        action: &[u32],
+        dst: &[u32],
+        prob: Option<&[f64]>,
         sys_actions: Vec<String>,
         env_actions: Vec<String>,
     ) -> Result<TurnGraph> {
@@ -126,9 +161,11 @@ impl TurnGraph {
                     num_states: n,
                 });
             }
-            let (names, player) = match owner[s as usize] {
-                Player::System => (&sys_actions, Player::System),
-                Player::Environment => (&env_actions, Player::Environment),
+            let player = owner[s as usize];
+            let names = if player.is_system() {
+                &sys_actions
+            } else {
+                &env_actions
             };
             if a as usize >= names.len() {
                 return Err(Error::UnknownAction {
@@ -151,14 +188,67 @@ impl TurnGraph {
         })?;
         check_observations(&owner, &obs)?;
         let init = initial_states(initial, n)?;
-        Ok(TurnGraph {
+        let prob = match prob {
+            Some(p) => edge_probabilities(&owner, &graph, src, action, p)?,
+            None => None,
+        };
+        let num_random = owner.iter().filter(|&&p| p == Player::Random).count();
+        let g = TurnGraph {
             owner,
             obs,
             initial: init,
             graph,
             sys_actions,
             env_actions,
-        })
+            prob,
+            num_random,
+        };
+        g.check_random_moves()?;
+        Ok(g)
+    }
+
+    /// Does some state move at random?
+    #[inline]
+    pub fn has_random(&self) -> bool {
+        self.num_random > 0
+    }
+
+    /// The same turn graph with every random state the environment's.
+    pub fn adversarial_turns(&self) -> TurnGraph {
+        let mut g = self.clone();
+        for p in g.owner.iter_mut() {
+            if *p == Player::Random {
+                *p = Player::Environment;
+            }
+        }
+        g.prob = None;
+        g.num_random = 0;
+        g
+    }
+
+    /// Every random state has a move (nature must move).
+    pub fn check_random_moves(&self) -> Result<()> {
+        if !self.has_random() {
+            return Ok(());
+        }
+        match (0..self.num_states() as u32)
+            .find(|&q| self.owner[q as usize] == Player::Random && self.graph.degree(q) == 0)
+        {
+            Some(q) => Err(Error::BadProbability {
+                context: format!("random state {q}"),
+                msg: "it has no successors (a random state must move)".into(),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// The probability of edge `e`, which leaves the random state `q`.
+    #[inline]
+    pub fn probability(&self, q: u32, e: usize) -> f64 {
+        match &self.prob {
+            Some(p) => p[e],
+            None => 1.0 / self.graph.degree(q) as f64,
+        }
     }
 
     /// Number of states.
@@ -173,11 +263,11 @@ impl TurnGraph {
         self.graph.num_edges()
     }
 
-    /// Action names of `player`.
+    /// Action names of `player` (nature's are the environment's).
     pub fn actions_of(&self, player: Player) -> &[String] {
         match player {
             Player::System => &self.sys_actions,
-            Player::Environment => &self.env_actions,
+            Player::Environment | Player::Random => &self.env_actions,
         }
     }
 
@@ -236,18 +326,104 @@ pub fn initial_states(initial: &[u32], num_states: usize) -> Result<Vec<u32>> {
     Ok(init)
 }
 
+/// Per-edge probabilities in CSR order from `prob` given per input edge (NaN: none given),
+/// validated: a probability only on a random state's edge, positive and finite, given for all
+/// of a state's edges or none (none: uniform), summing to 1 within
+/// [`PROBABILITY_TOLERANCE`] (then normalised). `None` when no probability is given.
+pub fn edge_probabilities(
+    owner: &[Player],
+    graph: &Csr,
+    src: &[u32],
+    action: &[u32],
+    prob: &[f64],
+) -> Result<Option<Vec<f64>>> {
+    if prob.len() != src.len() {
+        return Err(Error::LengthMismatch {
+            what: "transition probabilities".into(),
+            expected: src.len(),
+            got: prob.len(),
+        });
+    }
+    if prob.iter().all(|p| p.is_nan()) {
+        return Ok(None);
+    }
+    let mut out = vec![0.0; graph.num_edges()];
+    let mut given = StateSet::new(graph.num_edges());
+    for (i, ((&s, &a), &p)) in src.iter().zip(action).zip(prob).enumerate() {
+        if p.is_nan() {
+            continue;
+        }
+        let who = owner[s as usize];
+        if who != Player::Random {
+            return Err(Error::BadProbability {
+                context: format!("transition {i}"),
+                msg: format!(
+                    "probability {p} on {} state {s}: only random states (owner 3) move by probabilities",
+                    who.name()
+                ),
+            });
+        }
+        if !(p > 0.0 && p.is_finite()) {
+            return Err(Error::BadProbability {
+                context: format!("transition {i}"),
+                msg: format!("probability {p} of random state {s} must be positive and finite"),
+            });
+        }
+        // Rows are sorted by action: the edge's CSR position.
+        let row = graph.edges(s);
+        let k = row.start + graph.out(s).position(|(_, act, _)| act == a).unwrap_or(0);
+        out[k] = p;
+        given.insert(k);
+    }
+    for q in 0..owner.len() as u32 {
+        if owner[q as usize] != Player::Random {
+            continue;
+        }
+        let row = graph.edges(q);
+        let n_given = row.clone().filter(|&e| given.contains(e)).count();
+        if n_given == 0 {
+            let u = 1.0 / row.len().max(1) as f64;
+            row.for_each(|e| out[e] = u);
+            continue;
+        }
+        if n_given < row.len() {
+            return Err(Error::BadProbability {
+                context: format!("random state {q}"),
+                msg: format!(
+                    "probabilities given for {n_given} of its {} moves (give all or none; none: uniform)",
+                    row.len()
+                ),
+            });
+        }
+        let sum: f64 = row.clone().map(|e| out[e]).sum();
+        if (sum - 1.0).abs() > PROBABILITY_TOLERANCE {
+            return Err(Error::BadProbability {
+                context: format!("random state {q}"),
+                msg: format!(
+                    "probabilities sum to {sum}, not 1 (tolerance {PROBABILITY_TOLERANCE})"
+                ),
+            });
+        }
+        row.for_each(|e| out[e] /= sum);
+    }
+    Ok(Some(out))
+}
+
 /// The turn must be observable: every observation class holds states of one owner only.
 pub fn check_observations(owner: &[Player], obs: &[u32]) -> Result<()> {
     let mixed = |o: u32, p0: Player, q0: u32, q: u32| {
-        let (s, e) = if p0 == Player::System {
-            (q0, q)
+        // The system's state first (the usual mistake), else in id order.
+        let ((a, pa), (b, pb)) = if owner[q as usize].is_system() {
+            ((q, owner[q as usize]), (q0, p0))
         } else {
-            (q, q0)
+            ((q0, p0), (q, owner[q as usize]))
         };
         Err(Error::MixedObservation {
             obs: o,
-            system_state: s,
-            environment_state: e,
+            first: a,
+            first_owner: pa.name(),
+            second: b,
+            second_owner: pb.name(),
         })
     };
     let max = obs.iter().copied().max().unwrap_or(0) as usize;
@@ -397,6 +573,50 @@ impl Game {
         self.graph.owner[q as usize]
     }
 
+    /// Does some state move at random (a 2½-player game)?
+    #[inline]
+    pub fn has_random(&self) -> bool {
+        self.graph.has_random()
+    }
+
+    /// Probability of edge `e`, which leaves the random state `q` (a product's edges carry
+    /// their arena edges' probabilities: a row keeps its arena row's order).
+    #[inline]
+    pub fn probability(&self, q: u32, e: usize) -> f64 {
+        match &self.origin {
+            Some(o) if o.arena.graph.prob.is_some() => {
+                let s = o.arena_state[q as usize];
+                let k = e - self.graph.graph.edges(q).start;
+                o.arena
+                    .graph
+                    .probability(s, o.arena.graph.graph.edges(s).start + k)
+            }
+            _ => self.graph.probability(q, e),
+        }
+    }
+
+    /// The same game with every random state read as the environment's (an adversary): the
+    /// question of sure winning. Shares nothing with `self` that it changes.
+    pub fn adversarial(&self) -> Game {
+        if !self.has_random() {
+            return self.clone();
+        }
+        let graph = self.graph.adversarial_turns();
+        let mut origin = self.origin.clone();
+        if let Some(o) = &mut origin {
+            if o.arena.graph.has_random() {
+                let mut arena = (*o.arena).clone();
+                arena.graph = arena.graph.adversarial_turns();
+                o.arena = Arc::new(arena);
+            }
+        }
+        Game {
+            graph: Arc::new(graph),
+            origin,
+            ..self.clone()
+        }
+    }
+
     /// Successor of `q` under `action`.
     #[inline]
     pub fn successor(&self, q: u32, action: u32) -> Option<u32> {
@@ -471,6 +691,13 @@ impl Game {
         let mut h = rustc_hash::FxHasher::default();
         let g = &self.graph;
         g.owner.iter().for_each(|&p| (p as u8).hash(&mut h));
+        let arena_prob = self
+            .origin
+            .as_ref()
+            .and_then(|o| o.arena.graph.prob.as_deref());
+        for p in [g.prob.as_deref(), arena_prob].into_iter().flatten() {
+            p.iter().for_each(|x| x.to_bits().hash(&mut h));
+        }
         g.obs.hash(&mut h);
         g.initial.hash(&mut h);
         g.graph.hash_edges(&mut h);

@@ -41,7 +41,8 @@ pub enum Actions {
 /// How the transitions are given.
 #[derive(Clone, Debug)]
 pub enum Transitions {
-    /// Explicit edges: owner code (1 system, 2 environment) per state, then (src, action, dst).
+    /// Explicit edges: owner code (1 system, 2 environment, 3 random) per state, then
+    /// (src, action, dst) and optionally a probability per edge (NaN: none given).
     Edges {
         /// Owner code of every state.
         owner: Vec<i64>,
@@ -51,6 +52,8 @@ pub enum Transitions {
         action: Actions,
         /// Targets.
         dst: Vec<i64>,
+        /// Probabilities of the random states' edges.
+        prob: Option<Vec<f64>>,
     },
     /// A system and an environment component moving in turn ([`Components`]); tables are
     /// row-major with -1 where a move is not enabled.
@@ -63,6 +66,8 @@ pub enum Transitions {
         sys_next: Vec<i64>,
         /// K × |Σ₂| table.
         env_next: Vec<i64>,
+        /// Does the environment's component move at random (uniformly)?
+        env_random: bool,
     },
 }
 
@@ -255,9 +260,13 @@ impl ModelSpec {
     fn owners(&self, n: usize) -> Result<Vec<Player>> {
         match &self.transitions {
             Transitions::Edges { owner, .. } => owners_from_codes(owner),
-            Transitions::Components { .. } => {
+            Transitions::Components { env_random, .. } => {
                 let mut o = vec![Player::System; n];
-                o[n / 2..].fill(Player::Environment);
+                o[n / 2..].fill(if *env_random {
+                    Player::Random
+                } else {
+                    Player::Environment
+                });
                 Ok(o)
             }
         }
@@ -295,20 +304,28 @@ impl ModelSpec {
         let initial = state_ids(&self.initial, n, "initial")?;
         match &self.transitions {
             Transitions::Edges {
-                src, action, dst, ..
+                src,
+                action,
+                dst,
+                prob,
+                ..
             } => {
                 check_len("transition actions", src.len(), action_len(action))?;
                 check_len("transition targets", src.len(), dst.len())?;
+                if let Some(p) = prob {
+                    check_len("transition probabilities", src.len(), p.len())?;
+                }
                 let src = state_ids(src, n, "transition source")?;
                 let dst = state_ids(dst, n, "transition target")?;
                 let act = self.action_ids(&owner, &src, action)?;
-                TurnGraph::new(
+                TurnGraph::with_probabilities(
                     owner,
                     obs,
                     &initial,
                     &src,
                     &act,
                     &dst,
+                    prob.as_deref(),
                     self.sys_actions.clone(),
                     self.env_actions.clone(),
                 )
@@ -318,6 +335,7 @@ impl ModelSpec {
                 num_env,
                 sys_next,
                 env_next,
+                env_random,
             } => {
                 let opt = |t: &[i64], what: &str, bound: usize| -> Result<Vec<Option<u32>>> {
                     t.iter()
@@ -339,6 +357,11 @@ impl ModelSpec {
                     env_next: opt(env_next, "environment moves", *num_env)?,
                     sys_actions: self.sys_actions.clone(),
                     env_actions: self.env_actions.clone(),
+                    env_owner: if *env_random {
+                        Player::Random
+                    } else {
+                        Player::Environment
+                    },
                 };
                 comp.turn_graph(obs, &initial)
             }
@@ -347,9 +370,12 @@ impl ModelSpec {
 
     /// Action ids of the edges, names looked up in the namespace of the source's owner.
     fn action_ids(&self, owner: &[Player], src: &[u32], action: &Actions) -> Result<Vec<u32>> {
-        let names_of = |p: Player| match p {
-            Player::System => &self.sys_actions,
-            Player::Environment => &self.env_actions,
+        let names_of = |p: Player| {
+            if p.is_system() {
+                &self.sys_actions
+            } else {
+                &self.env_actions
+            }
         };
         match action {
             Actions::Ids(ids) => ids
@@ -644,6 +670,7 @@ mod tests {
                 src: vec![0, 1, 2],
                 action: Actions::Names(vec!["go".into(), "x".into(), "go".into()]),
                 dst: vec![1, 2, 0],
+                prob: None,
             },
             sys_actions: vec!["go".into()],
             env_actions: vec!["x".into()],
@@ -686,6 +713,7 @@ mod tests {
             src: vec![],
             action: Actions::Ids(vec![]),
             dst: vec![],
+            prob: None,
         };
         assert!(s.build_arena().is_err());
         let mut s = spec();
@@ -704,6 +732,7 @@ mod tests {
             src: vec![0],
             action: Actions::Names(vec!["x".into()]),
             dst: vec![1],
+            prob: None,
         };
         let e = s.build_arena().unwrap_err().to_string();
         assert!(e.contains("unknown system action 'x'"), "{e}");

@@ -49,7 +49,8 @@ pub fn sink_of(game: &Game, q: u32) -> Option<Sink> {
         return None;
     }
     Some(match game.owner(q) {
-        Player::System => Sink::SysDeadEnd,
+        // A random state always moves unless doomed (validated): lost like the system's.
+        Player::System | Player::Random => Sink::SysDeadEnd,
         Player::Environment => Sink::EnvDeadEnd,
     })
 }

@@ -1,6 +1,8 @@
 //! Export of a Büchi game as a max-parity game in PGSolver format, readable by Spot and Oink.
 //!
-//! Node i is game state i. Owner 0 (player Even) is the system, owner 1 (Odd) the environment.
+//! Node i is game state i. Owner 0 (player Even) is the system, owner 1 (Odd) the environment;
+//! PGSolver has no random nodes, so a random state is written as the environment's: the file
+//! of a 2½-player game poses the question of sure winning (`Game::adversarial`).
 //! Priority 2 on accepting states, 1 elsewhere: Even wins a play iff the largest priority seen
 //! infinitely often is even, i.e. iff F is visited infinitely often. PGSolver needs every node
 //! to have a successor, so two sink nodes are appended: node n ("sys_dead_end", priority 1,

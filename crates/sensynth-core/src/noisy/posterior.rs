@@ -3,7 +3,7 @@
 use super::EnvModel;
 use crate::belief::Belief;
 use crate::error::{Error, Result};
-use crate::game::Game;
+use crate::game::{Game, Player};
 
 /// A belief with a probability per state. Invariant: `states` is the support as
 /// [`Belief`] tracks it (sorted, distinct), every weight positive, the weights summing to 1.
@@ -125,8 +125,15 @@ impl Posterior {
         let mut pairs = Vec::with_capacity(self.len() * 4);
         for (&q, &w) in self.states.iter().zip(&self.weights) {
             let r = g.edges(q);
+            // Nature moves by the model's own probabilities; the environment model covers
+            // the adversary's states.
+            let random = game.owner(q) == Player::Random;
             for e in r.clone() {
-                let p = env.prob(r.clone(), e);
+                let p = if random {
+                    game.probability(q, e)
+                } else {
+                    env.prob(r.clone(), e)
+                };
                 if p > 0.0 {
                     pairs.push((g.dst(e), w * p));
                 }

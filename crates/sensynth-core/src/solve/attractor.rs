@@ -12,6 +12,10 @@
 //! swap), and since a state joins round i + 1 iff round i's frontier completes its condition,
 //! the sets and layers do not depend on the schedule. A [`Workspace`] keeps the buffers
 //! between calls, so repeated attractors (the Büchi iteration) allocate nothing per call.
+//!
+//! A random state counts as P's, for either P: it joins when some successor is in X_i (it
+//! moves there with positive probability), which makes every attractor a positive attractor
+//! of a 2½-player game and changes nothing on a game without random states.
 
 use crate::game::{Game, Player};
 use crate::parallel::threads;
@@ -483,7 +487,8 @@ fn run<W: Word>(
                         } else if target.contains(q as usize) {
                             w.set(W::DONE);
                             targets.push(q);
-                        } else if game.owner(q) == player {
+                        } else if game.owner(q) == player || game.owner(q) == Player::Random {
+                            // Nature joins on one successor: positive attractors.
                             w.set(W::PLAYER);
                         } else {
                             let c = match counting {

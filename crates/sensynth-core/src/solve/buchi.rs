@@ -17,6 +17,19 @@
 //! id among ties; allow(q) holds the actions whose successor is in Win₁. A state with no
 //! enabled move is lost by the player who must move there; a doomed state is lost for the
 //! system whoever owns it (the iteration starts outside the environment's attractor to them).
+//!
+//! Random states (2½-player games): every attractor is a *positive* attractor, where a random
+//! state joins as soon as one of its successors is in (it reaches it with positive
+//! probability), for the system's attractors and the environment's alike. The same iteration
+//! then computes the almost-sure winning region (Chatterjee, Jurdziński and Henzinger's
+//! algorithm for 2½-player Büchi games): Y = Attr₁⁺(F ∩ Z) inside Z; from Z \ Y the
+//! environment keeps the play out of F surely, so Attr₂⁺(Z \ Y), from which it gets there with
+//! positive probability, is lost with positive probability and leaves Z; the fixed point Z is
+//! closed under random moves too. Layers, WS and allow are defined as above, a random state
+//! of W_i having *some* move into W_{i-1}: under WS, F is reached within m moves with
+//! probability at least p_min^m from anywhere in Win₁, and no play leaves Win₁, so F is visited
+//! infinitely often with probability 1 (docs/stochastic.md). Without random states nothing
+//! changes: these are the classic attractors, the same sets, layers and strategy.
 
 use super::attractor::{attract_trap, Shrinking, Workspace};
 use crate::error::{Error, Result};
@@ -182,7 +195,7 @@ fn winning(game: &Game) -> Winning {
         // Z: T is F ∩ Z without the system's dead ends, and no row is read.
         let mut t = StateSet::new(n);
         for q in game.accepting.iter() {
-            if z.contains(q as usize) && (game.owner(q) == Player::Environment || g.degree(q) > 0) {
+            if z.contains(q as usize) && (!game.owner(q).is_system() || g.degree(q) > 0) {
                 t.insert(q as usize);
             }
         }
@@ -190,7 +203,9 @@ fn winning(game: &Game) -> Winning {
             let ok = z.contains(q as usize)
                 && match game.owner(q) {
                     Player::System => g.out(q).any(|(_, _, d)| z.contains(d as usize)),
-                    Player::Environment => g.out(q).all(|(_, _, d)| z.contains(d as usize)),
+                    Player::Environment | Player::Random => {
+                        g.out(q).all(|(_, _, d)| z.contains(d as usize))
+                    }
                 };
             ok == t.contains(q as usize)
         }));
