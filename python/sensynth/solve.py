@@ -2,7 +2,10 @@
 
 ``solve(game)`` returns Win₁, the canonical rank layers W₀…W_m of the final attractor, a
 memoryless sure-winning strategy WS consistent with the ranks and allow(q) (the actions whose
-successor is in Win₁). See ``crates/sensynth-core/src/solve/buchi.rs`` for the algorithm.
+successor is in Win₁). On a game with random states (a 2½-player game) Win₁ is the
+almost-sure winning region and WS an almost-sure winning strategy, with positive-probability
+progress (:attr:`Solution.semantics`). See ``crates/sensynth-core/src/solve/buchi.rs`` for
+the algorithm and docs/stochastic.md for the proofs.
 """
 
 from __future__ import annotations
@@ -46,6 +49,16 @@ class Solution:
     def allowed(self) -> np.ndarray:
         """Per edge (CSR order of ``game.edges()``): does it lead into Win₁?"""
         return np.asarray(self.core.allowed)
+
+    @property
+    def semantics(self) -> str:
+        """The question answered: ``"almost-sure"`` or ``"sure"``.
+
+        Almost-sure when the game has random states (Win₁ is won with probability 1 against
+        every environment, random states moving by their probabilities), else sure (won
+        against every environment, surely).
+        """
+        return "almost-sure" if self.game.has_random else "sure"
 
     @property
     def num_layers(self) -> int:

@@ -92,7 +92,8 @@ pub fn check_solution(sol: &Solution) -> Result<(), String> {
                         "system state {q} outside Win1 has a strategy action"
                     ));
                 }
-                if g.out(q).any(|(_, _, d)| sol.win.contains(d as usize)) {
+                // A doomed state is lost whatever its moves (an explicit game may give it some).
+                if !game.is_doomed(q) && g.out(q).any(|(_, _, d)| sol.win.contains(d as usize)) {
                     return Err(format!("system state {q} outside Win1 can move into Win1"));
                 }
             }

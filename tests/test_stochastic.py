@@ -1,0 +1,215 @@
+"""2½-player Büchi games: the solver's almost-sure region, ranks, WS and allow against a
+brute-force reference over memoryless strategies (tests/stochastic_reference.py), and the
+model's random states and probabilities through every way in."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sensynth as ss
+from stochastic_reference import StochGame, almost_sure_win, sure_win, wins_with
+
+SYS, ENV = ["a", "b", "c"], ["x", "y", "z"]
+
+
+@st.composite
+def stoch_games(draw, max_states: int = 7, max_combinations: int = 256) -> StochGame:
+    """Small games with system, adversarial and random states (random states always move),
+    with few enough memoryless strategies for the brute-force reference."""
+    n = draw(st.integers(1, max_states))
+    owner = [draw(st.sampled_from([1, 2, 3])) for _ in range(n)]
+    succ = []
+    for q in range(n):
+        names = SYS if owner[q] == 1 else ENV
+        lo = 1 if owner[q] == 3 else 0
+        chosen = draw(st.lists(st.sampled_from(names), unique=True, min_size=lo, max_size=3))
+        succ.append({a: draw(st.integers(0, n - 1)) for a in sorted(chosen)})
+    combos = math.prod(len(s) for q, s in enumerate(succ) if owner[q] != 3 and s)
+    if combos > max_combinations:
+        # Trim the choices of the adversary and the system to one move each, from the end.
+        for q in reversed(range(n)):
+            if combos <= max_combinations:
+                break
+            if owner[q] != 3 and len(succ[q]) > 1:
+                combos //= len(succ[q])
+                succ[q] = dict([sorted(succ[q].items())[0]])
+    accepting = {q for q in range(n) if draw(st.booleans())}
+    doomed = {q for q in range(n) if draw(st.integers(0, 9)) == 0}
+    initial = [draw(st.integers(0, n - 1))]
+    return StochGame(owner, succ, accepting, initial, doomed)
+
+
+def probabilities(g: StochGame, seed: int) -> list[float]:
+    """Random non-uniform probabilities for the random states' moves (NaN elsewhere)."""
+    rng = np.random.default_rng(seed)
+    out: list[float] = []
+    for q, s in enumerate(g.succ):
+        if g.owner[q] == 3:
+            w = rng.uniform(0.05, 1.0, len(s))
+            out.extend((w / w.sum()).tolist())
+        else:
+            out.extend([math.nan] * len(s))
+    return out
+
+
+def to_game(g: StochGame, prob: list[float] | None = None) -> ss.Game:
+    src, act, dst = [], [], []
+    for q, s in enumerate(g.succ):
+        for a, t in s.items():
+            src.append(q)
+            act.append(a)
+            dst.append(t)
+    return ss.Game.explicit(
+        owner=np.array(g.owner),
+        accepting=np.array([q in g.accepting for q in range(g.n)]),
+        src=np.array(src, dtype=np.int64),
+        action=np.array(act, dtype=object),
+        dst=np.array(dst, dtype=np.int64),
+        sys_actions=SYS,
+        env_actions=ENV,
+        initial=np.array(g.initial),
+        doomed=np.array([q in g.doomed for q in range(g.n)]),
+        prob=prob,
+    )
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stoch_games(), st.integers(0, 2**31))
+def test_almost_sure_region_matches_brute_force(g, seed):
+    game = to_game(g, probabilities(g, seed) if seed % 2 else None)
+    sol = ss.solve(game)
+    want = almost_sure_win(g)
+    assert set(np.flatnonzero(sol.win).tolist()) == want
+    # The certificate (closure, ranks, WS) holds, and WS alone wins almost surely.
+    assert sol.certify() is None
+    ws = {q: SYS[a] for q, a in enumerate(sol.strategy.tolist()) if a >= 0}
+    assert wins_with(g, ws, want)
+    # allow(q): exactly the actions into the region.
+    src, _, dst = game.edges()
+    assert np.array_equal(sol.allowed, sol.win[dst])
+    del src
+
+
+@settings(max_examples=300, deadline=None)
+@given(stoch_games())
+def test_random_read_as_adversarial_is_sure_winning(g):
+    game = to_game(g)
+    adv = game.adversarial()
+    assert not adv.has_random and (adv.owner == 2).sum() == sum(o != 1 for o in g.owner)
+    assert set(np.flatnonzero(ss.solve(adv).win).tolist()) == sure_win(g)
+    # Nature never hurts: what is won surely is won almost surely.
+    assert set(np.flatnonzero(ss.solve(adv).win).tolist()) <= set(
+        np.flatnonzero(ss.solve(game).win).tolist()
+    )
+
+
+@settings(max_examples=150, deadline=None)
+@given(stoch_games())
+def test_without_random_states_nothing_changes(g):
+    # The same game with random states turned adversarial, built directly and by
+    # adversarial(): identical Win1, ranks, WS, allow and number of layers.
+    direct = to_game(StochGame([2 if o == 3 else o for o in g.owner], g.succ, g.accepting,
+                               g.initial, g.doomed))
+    a, b = ss.solve(direct), ss.solve(to_game(g).adversarial())
+    for x, y in [(a.win, b.win), (a.rank, b.rank), (a.strategy, b.strategy),
+                 (a.allowed, b.allowed)]:
+        assert np.array_equal(x, y)
+    assert a.num_layers == b.num_layers
+
+
+def test_a_random_environment_is_won_where_an_adversary_wins():
+    # 0 (system) -go-> 1 (nature) -> 2 (F) or back to 0; an adversary would always go back.
+    g = StochGame([1, 3, 1], [{"a": 1}, {"x": 2, "y": 0}, {"a": 0}], {2}, [0])
+    game = to_game(g)
+    assert ss.solve(game).win.all()
+    assert not ss.solve(game.adversarial()).win.any()
+    assert ss.solve(game).semantics == "almost-sure"
+    assert ss.solve(game.adversarial()).semantics == "sure"
+
+
+def test_probabilities_are_kept_normalised_and_uniform_by_default():
+    g = StochGame([1, 3, 1, 1], [{"a": 1}, {"x": 2, "y": 3, "z": 0}, {"a": 0}, {"a": 3}],
+                  {2}, [0])
+    uni = to_game(g)
+    assert uni.prob[1:4] == pytest.approx([1 / 3] * 3)
+    assert uni.prob[0] == 0 and uni.prob[4:].sum() == 0
+    p = [math.nan, 0.2, 0.3, 0.5 + 1e-9, math.nan, math.nan]
+    game = to_game(g, p)
+    assert game.prob[1:4].sum() == pytest.approx(1.0, abs=1e-15)
+    assert game.prob[1:4] == pytest.approx([0.2, 0.3, 0.5])
+
+
+def test_save_and_load_keep_random_states_and_probabilities(tmp_path):
+    g = StochGame([1, 3, 1, 3], [{"a": 1}, {"x": 2, "y": 3}, {"a": 0}, {"x": 0, "y": 2}],
+                  {2}, [0])
+    game = to_game(g, [math.nan, 0.25, 0.75, math.nan, math.nan, math.nan])
+    path = tmp_path / "g.json"
+    ss.save(game, path)
+    doc = json.loads(path.read_text())
+    assert [s["owner"] for s in doc["states"]] == [1, 3, 1, 3]
+    # Non-uniform rows carry p; uniform rows are written without it (the default).
+    assert doc["transitions"][1] == [1, "x", 2, 0.25]
+    assert all(len(t) == 3 for t in doc["transitions"][3:])
+    back = ss.load(path)
+    assert np.array_equal(back.owner, game.owner)
+    assert np.array_equal(back.prob, game.prob)
+    assert np.array_equal(ss.solve(back).win, ss.solve(game).win)
+
+
+BAD = [
+    ("not positive", [math.nan, 0.0, 1.0, math.nan], "must be positive"),
+    ("negative", [math.nan, -0.5, 1.5, math.nan], "must be positive"),
+    ("infinite", [math.nan, math.inf, 0.5, math.nan], "must be positive and finite"),
+    ("does not sum", [math.nan, 0.5, 0.4, math.nan], "sum to 0.9, not 1"),
+    ("on a system state", [0.5, 0.5, 0.5, math.nan], "system state 0: only random states"),
+    ("some only", [math.nan, 0.5, math.nan, math.nan], "given for 1 of its 2 moves"),
+]
+
+
+@pytest.mark.parametrize("label,prob,fragment", BAD, ids=[b[0] for b in BAD])
+def test_bad_probabilities_get_one_clear_line(label, prob, fragment):
+    g = StochGame([1, 3, 1], [{"a": 1}, {"x": 2, "y": 0}, {"a": 0}], {2}, [0])
+    with pytest.raises(ss.ModelError, match=fragment) as e:
+        to_game(g, prob)
+    assert "\n" not in str(e.value)
+
+
+def test_a_random_state_without_moves_is_refused():
+    g = StochGame([1, 3], [{"a": 1}, {}], {0}, [0])
+    with pytest.raises(ss.ModelError, match="random state 1: it has no successors"):
+        to_game(g)
+
+
+def test_bad_probabilities_in_a_file_name_the_file_and_the_transition(tmp_path):
+    g = StochGame([1, 3, 1], [{"a": 1}, {"x": 2, "y": 0}, {"a": 0}], {2}, [0])
+    doc = ss.io.game_to_dict(to_game(g))
+    doc["transitions"][1].append("half")
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps(doc, indent=1))
+    with pytest.raises(ss.FormatError, match=r"g\.json:\d+: transitions\[1\]\[3\]: a probability"):
+        ss.load(path)
+    doc["transitions"][1][3] = 0.5
+    doc["transitions"][2].append(0.25)
+    path.write_text(json.dumps(doc, indent=1))
+    with pytest.raises(ss.ModelError, match=r"g\.json.*random state 1: probabilities sum to 0\.75"):
+        ss.load(path)
+
+
+def test_random_states_move_by_their_probabilities_in_simulation():
+    # 0 (system) -> 1 (nature: to 2 with 0.9, to 3 with 0.1) -> back to 0.
+    g = StochGame([1, 3, 1, 1], [{"a": 1}, {"x": 2, "y": 3}, {"a": 0}, {"a": 0}], {2, 3}, [0])
+    game = to_game(g, [math.nan, 0.9, 0.1, math.nan, math.nan])
+    sol = ss.solve(game)
+    t = ss.simulate(game, sol, steps=4000, seed=3)
+    states = np.asarray(t.state)
+    after = states[np.flatnonzero(t.kind == ss.sim.ENVIRONMENT)]
+    share = float(np.mean(after == 2))
+    assert 0.87 < share < 0.93
+    again = ss.simulate(game, sol, steps=4000, seed=3)
+    assert np.array_equal(np.asarray(again.state), states)
