@@ -82,6 +82,15 @@ class SensorBank:
         return self.enabled[i][self.enable_key]
 
 
+def _length(values: Any) -> int | None:
+    """The length of a 1-d array-like (None for anything else: the core reports it)."""
+    try:
+        a = np.asarray(values)
+    except (TypeError, ValueError):
+        return None
+    return len(a) if a.ndim == 1 else None
+
+
 def _spec(
     *,
     sys_actions: Sequence[str],
@@ -94,10 +103,13 @@ def _spec(
     predicates: Mapping[str, Any] | None = None,
     sensors: Sequence[Sensor] | SensorBank | None = None,
     state_names: Sequence[str] | None = None,
+    num_states: int | None = None,
 ) -> _core.ModelBuilder:
     """The core's model builder with every part but the transitions (which the caller sets).
 
-    Nothing is checked here: the core validates the whole model once, when it is built.
+    The core validates the whole model once, when it is built; only the shape of ``labels``
+    is checked here (against ``num_states`` when the caller knows it), since the core sees
+    its columns one proposition at a time.
     """
     b = _core.ModelBuilder(list(sys_actions), list(env_actions))
     b.initial(np.atleast_1d(np.asarray(initial)))
@@ -107,12 +119,31 @@ def _spec(
         if undeclared:
             raise ModelError(f"labels: {undeclared[0]!r} is not a declared proposition")
         for p in props_l:
-            b.prop(p, labels.get(p, np.zeros(0, dtype=np.int64)))
+            mask = labels.get(p, np.zeros(0, dtype=np.int64))
+            m = mask if isinstance(mask, str) else np.asarray(mask)
+            if (
+                num_states is not None
+                and isinstance(m, np.ndarray)
+                and m.dtype == bool
+                and m.ndim == 1
+                and len(m) != num_states
+            ):
+                raise ModelError(
+                    f"labels[{p!r}]: expected a bool mask of length {num_states} (one per "
+                    f"state), got length {len(m)}"
+                )
+            b.prop(p, mask)
     else:
         table = None if labels is None else np.asarray(labels)
-        if table is not None and (table.ndim != 2 or table.shape[1] != len(props_l)):
+        rows = "states" if num_states is None else str(num_states)
+        if table is not None and (
+            table.ndim != 2
+            or table.shape[1] != len(props_l)
+            or (num_states is not None and table.shape[0] != num_states)
+        ):
             raise ModelError(
-                f"labels: expected a (states, {len(props_l)}) bool table, got shape {table.shape}"
+                f"labels: expected a ({rows}, {len(props_l)}) bool table (a row per state, a "
+                f"column per proposition), got shape {table.shape}"
             )
         for j, p in enumerate(props_l):
             b.prop(p, np.zeros(0, dtype=np.int64) if table is None else table[:, j])
@@ -303,6 +334,7 @@ class Arena(_TurnModel):
             predicates=predicates,
             sensors=sensors,
             state_names=state_names,
+            num_states=_length(owner),
         )
         b.edges(owner, src, action, dst)
         return cls(b.build_arena())
@@ -353,6 +385,7 @@ class Arena(_TurnModel):
             predicates=predicates,
             sensors=sensors,
             state_names=state_names,
+            num_states=2 * sn.shape[0] * en.shape[0],
         )
         b.components(sn.shape[0], en.shape[0], sn.ravel(), en.ravel())
         return cls(b.build_arena())

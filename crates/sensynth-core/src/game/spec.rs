@@ -160,14 +160,15 @@ pub fn check_unique<'a>(what: &str, names: impl IntoIterator<Item = &'a str>) ->
     Ok(())
 }
 
-/// `ids` as state ids below `n`.
-fn state_ids(ids: &[i64], n: usize, what: &str) -> Result<Vec<u32>> {
+/// `ids` as state ids below `n`; an error names `what[i]` and then `role` (`" (transition
+/// target)"`, or nothing).
+fn state_ids(ids: &[i64], n: usize, what: &str, role: &str) -> Result<Vec<u32>> {
     ids.iter()
         .enumerate()
         .map(|(i, &q)| {
             if q < 0 || q as u64 >= n as u64 {
                 Err(Error::UnknownState {
-                    context: format!("{what}[{i}]"),
+                    context: format!("{what}[{i}]{role}"),
                     id: q,
                     num_states: n,
                 })
@@ -216,7 +217,10 @@ impl Masks<'_> {
                 check_len(what, self.n, b.len())?;
                 Ok(StateSet::from_bools(b))
             }
-            Mask::Ids(ids) => Ok(StateSet::from_ids(self.n, state_ids(ids, self.n, what)?)),
+            Mask::Ids(ids) => Ok(StateSet::from_ids(
+                self.n,
+                state_ids(ids, self.n, what, "")?,
+            )),
             Mask::Name(name) => self
                 .named
                 .iter()
@@ -292,15 +296,15 @@ impl ModelSpec {
 
     fn turn_graph(&self, owner: Vec<Player>, obs: Vec<u32>) -> Result<TurnGraph> {
         let n = owner.len();
-        let initial = state_ids(&self.initial, n, "initial")?;
+        let initial = state_ids(&self.initial, n, "initial", "")?;
         match &self.transitions {
             Transitions::Edges {
                 src, action, dst, ..
             } => {
-                check_len("transition actions", src.len(), action_len(action))?;
-                check_len("transition targets", src.len(), dst.len())?;
-                let src = state_ids(src, n, "transition source")?;
-                let dst = state_ids(dst, n, "transition target")?;
+                check_len("action (transition actions)", src.len(), action_len(action))?;
+                check_len("dst (transition targets)", src.len(), dst.len())?;
+                let src = state_ids(src, n, "src", " (transition source)")?;
+                let dst = state_ids(dst, n, "dst", " (transition target)")?;
                 let act = self.action_ids(&owner, &src, action)?;
                 TurnGraph::new(
                     owner,
@@ -355,12 +359,13 @@ impl ModelSpec {
             Actions::Ids(ids) => ids
                 .iter()
                 .zip(src)
-                .map(|(&a, &s)| {
+                .enumerate()
+                .map(|(i, (&a, &s))| {
                     let p = owner[s as usize];
                     if a < 0 || a as u64 >= names_of(p).len() as u64 {
                         Err(Error::UnknownAction {
                             state: s,
-                            action: format!("#{a}"),
+                            action: format!("#{a} (action[{i}])"),
                             player: p.name().into(),
                         })
                     } else {
@@ -380,12 +385,13 @@ impl ModelSpec {
                 names
                     .iter()
                     .zip(src)
-                    .map(|(a, &s)| {
+                    .enumerate()
+                    .map(|(i, (a, &s))| {
                         let p = owner[s as usize];
                         let ix = if p == Player::System { &sys } else { &env };
                         ix.get(a.as_str()).copied().ok_or_else(|| {
                             Error::unknown_name(
-                                format!("state {s} ({} state)", p.name()),
+                                format!("action[{i}] (state {s}, a {} state)", p.name()),
                                 &format!("{} action", p.name()),
                                 a,
                                 names_of(p).iter().map(|x| x.as_str()),

@@ -1,0 +1,128 @@
+"""Regression tests of the errors reported in issue #23: each names the value, the parameter,
+the option or the file key the user wrote, the command line reports it as one line (exit 2),
+and a failed command leaves no file behind."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sensynth as ss
+from sensynth.cli import main
+
+ROOT = Path(__file__).parent.parent
+DATA = Path(__file__).parent / "data"
+GAME = str(DATA / "tiny_game.json")
+WUMPUS7 = (ROOT / "python" / "sensynth" / "gridworld" / "scenarios" / "wumpus7.toml").read_text()
+
+
+def run(capsys, argv):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line_error(capsys, argv, *fragments):
+    """Run the command: exit 2, nothing on stdout, one line on stderr holding ``fragments``."""
+    code, out, err = run(capsys, argv)
+    assert code == 2, err
+    assert out == "" and err.count("\n") == 1 and "Traceback" not in err, err
+    for f in fragments:
+        assert f in err, (f, err)
+    return err
+
+
+def listing(d: Path) -> list[str]:
+    return sorted(str(p.relative_to(d)) for p in d.rglob("*"))
+
+
+def scenario_file(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+# --- 2, 3. arrays name the parameter the user passed ----------------------------------------------
+
+
+def arena(**change):
+    args = dict(
+        owner=np.array([1, 2, 1]),
+        src=np.array([0, 1, 1, 2, 2]),
+        action=np.array([0, 0, 1, 0, 1]),
+        dst=np.array([1, 0, 0, 2, 1]),
+        sys_actions=["a", "b"],
+        env_actions=["x", "y"],
+        initial=[0],
+        props=["p", "q"],
+    )
+    args.update(change)
+    return ss.Arena.from_arrays(**args)
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        (
+            dict(dst=np.array([1, 0, 0, 2, -1], dtype=np.int8)),
+            r"dst\[4\] \(transition target\): state -1 does not exist",
+        ),
+        (
+            dict(dst=np.array([1, 0, 0, 2, 2**40])),
+            r"dst\[4\] \(transition target\): state 1099511627776 does not",
+        ),
+        (
+            dict(src=np.array([0, 1, 1, 2, 7])),
+            r"src\[4\] \(transition source\): state 7 does not exist",
+        ),
+        (dict(dst=np.array([1, 0, 0, 2])), r"dst \(transition targets\): expected length 5, got 4"),
+        (dict(initial=[0, 5]), r"initial\[1\]: state 5 does not exist"),
+        (
+            dict(action=np.array([0, 0, 1, 0, 9])),
+            r"action #9 \(action\[4\]\) is not a declared system action",
+        ),
+        (
+            dict(action=["a", "x", "y", "x", "b"]),
+            r"action\[3\] \(state 2, a system state\): unknown system action 'x'",
+        ),
+    ],
+)
+def test_arrays_name_the_parameter(change, match):
+    with pytest.raises(ss.ModelError, match=match):
+        arena(**change)
+
+
+@pytest.mark.parametrize(
+    ("labels", "match"),
+    [
+        (np.zeros((2, 2), bool), r"labels: expected a \(3, 2\) bool table .* got shape \(2, 2\)"),
+        (np.zeros((3, 1), bool), r"labels: expected a \(3, 2\) bool table .* got shape \(3, 1\)"),
+        (np.zeros(3, bool), r"labels: expected a \(3, 2\) bool table .* got shape \(3,\)"),
+        (
+            {"p": np.zeros(2, bool)},
+            r"labels\['p'\]: expected a bool mask of length 3 .* got length 2",
+        ),
+    ],
+)
+def test_labels_of_the_wrong_shape_name_labels(labels, match):
+    with pytest.raises(ss.ModelError, match=match):
+        arena(labels=labels)
+
+
+def test_labels_of_components_are_checked_against_their_states():
+    with pytest.raises(ss.ModelError, match=r"labels: expected a \(4, 1\) bool table"):
+        ss.Arena.from_components(
+            sys_next=np.array([[0]]),
+            env_next=np.array([[1], [0]]),
+            sys_actions=["s"],
+            env_actions=["e"],
+            initial=[0],
+            props=["p"],
+            labels=np.zeros((3, 1), bool),
+        )
+
+
+def test_good_labels_still_build():
+    a = arena(labels=np.array([[1, 0], [0, 0], [0, 1]], bool))
+    assert a.num_states == 3
+    assert arena(labels={"p": np.array([True, False, False]), "q": [2]}).num_states == 3
