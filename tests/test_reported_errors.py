@@ -2,6 +2,7 @@
 the option or the file key the user wrote, the command line reports it as one line (exit 2),
 and a failed command leaves no file behind."""
 
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -126,3 +127,78 @@ def test_good_labels_still_build():
     a = arena(labels=np.array([[1, 0], [0, 0], [0, 1]], bool))
     assert a.num_states == 3
     assert arena(labels={"p": np.array([True, False, False]), "q": [2]}).num_states == 3
+
+
+# --- 4, 10, 12. Solution: states checked, pairs checked, the deprecated verify() ------------------
+
+
+@pytest.fixture(scope="module")
+def solved():
+    game = ss.load(GAME)
+    return game, ss.solve(game)
+
+
+@pytest.mark.parametrize("call", ["allow", "strategy_name"])
+@pytest.mark.parametrize("q", [999, -1, 2**70])
+def test_solution_accessors_name_the_state(solved, call, q):
+    game, sol = solved
+    n = game.num_states
+    with pytest.raises(
+        ss.InvalidArgumentError,
+        match=rf"^{call}\(\): state {q} does not exist \(the game has {n} states\)$",
+    ):
+        getattr(sol, call)(q)
+
+
+@pytest.mark.parametrize("q", [1.5, "0", True, None])
+def test_solution_accessors_refuse_a_non_integer(solved, q):
+    _, sol = solved
+    with pytest.raises(ss.InvalidArgumentError, match=r"^allow\(\): state: expected a state id"):
+        sol.allow(q)
+
+
+def test_solution_accessors_still_answer(solved):
+    game, sol = solved
+    q = int(game.initial[0])
+    assert sol.allow(np.int64(q)) == sol.allow(q)
+    assert sol.strategy_name(q) == sol.strategy_names()[q]
+
+
+def test_solution_refuses_the_core_of_another_game(solved):
+    game, sol = solved
+    other = ss.load(GAME)  # equal, but another game: its solution is another's
+    with pytest.raises(
+        ss.InvalidArgumentError, match=r"^Solution\(\): core was computed for another game"
+    ):
+        ss.Solution(other, sol.core)
+    with pytest.raises(ss.InvalidArgumentError, match=r"^Solution\(\): game: expected a Game"):
+        ss.Solution("game", sol.core)  # type: ignore[arg-type]
+    with pytest.raises(ss.InvalidArgumentError, match=r"^Solution\(\): core: expected a Solution"):
+        ss.Solution(game, "core")  # type: ignore[arg-type]
+    # Its own game, one that differs only in its sensors, and a pickled pair are fine.
+    assert ss.Solution(game, sol.core).game is game
+    assert ss.Solution(game.with_sensors([]), sol.core).certify() is None
+    back = pickle.loads(pickle.dumps(sol))
+    assert back.certify() is None and back.win.tolist() == sol.win.tolist()
+
+
+def test_verify_is_a_deprecated_alias_of_certify(solved):
+    _, sol = solved
+    with pytest.warns(
+        DeprecationWarning, match=r"Solution\.verify\(\) is deprecated: use Solution\.certify\(\)"
+    ):
+        assert sol.verify() == sol.certify()
+
+
+def test_labels_in_a_game_file_say_what_to_do(tmp_path, capsys):
+    path = tmp_path / "g.json"
+    path.write_text(
+        '{"format": "sensynth-game", "version": 1, "kind": "game", "states": '
+        '[{"owner": 1, "labels": ["a"], "accepting": true}], "initial": [0], '
+        '"transitions": [[0, "go", 0]]}'
+    )
+    with pytest.raises(
+        ss.FormatError,
+        match=r'states\[0\]\.labels: .*remove it .*"accepting".* kind "arena" with a "spec"',
+    ):
+        ss.load(path)

@@ -236,6 +236,15 @@ def _holder(kind: str, parent: Key) -> type[Any] | None:
     return holders.get(_shape(parent))
 
 
+#: What to do instead, for a key of the other kind that files used to carry.
+_OTHER_KIND_HINTS = {
+    ("game", "labels"): (
+        '; remove it (earlier versions ignored it; F is given by "accepting"), or make the '
+        'file kind "arena" with a "spec" (the game is then built from the labels)'
+    ),
+}
+
+
 def _describe(err: ErrorDetails, key: Key, kind: str, n: int | None) -> str:
     """What a pydantic error says, in JSON words, on one line."""
     t, v = err["type"], err.get("input")
@@ -249,7 +258,7 @@ def _describe(err: ErrorDetails, key: Key, kind: str, n: int | None) -> str:
         if in_other is not None and name in _keys(in_other)[0]:
             return (
                 f"unknown key {name!r}: it belongs to kind {json.dumps(other)} files "
-                f"(this file is kind {json.dumps(kind)})"
+                f"(this file is kind {json.dumps(kind)})" + _OTHER_KIND_HINTS.get((kind, name), "")
             )
         return describe(err, key, syntax=JSON, known=known)
     if t == "missing" and isinstance(v, dict):

@@ -7,12 +7,16 @@ successor is in Win₁). See ``crates/sensynth-core/src/solve/buchi.rs`` for the
 
 from __future__ import annotations
 
+import numbers
+import warnings
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from . import _core
+from .arguments import expect
+from .errors import InvalidArgumentError
 from .game import Game, Player
 
 
@@ -24,8 +28,40 @@ class Solution:
     """
 
     def __init__(self, game: Game, core: _core.Solution) -> None:
+        """Pair a core solution with its game (:func:`solve` makes both).
+
+        Args:
+            game: The game ``core`` was computed for, or one that differs from it only in its
+                sensors.
+            core: The core's solution.
+
+        Raises:
+            InvalidArgumentError: ``game`` is not a Game, ``core`` not a core solution, or
+                ``core`` was computed for another game.
+        """
+        expect(game, Game, "Solution()", "game")
+        expect(core, _core.Solution, "Solution()", "core")
+        if not core.game.same_play(game.core):
+            raise InvalidArgumentError(
+                "Solution(): core was computed for another game than game "
+                "(solve(game) makes the pair)"
+            )
         self.game = game
         self.core = core
+
+    def _state(self, q: Any, context: str) -> int:
+        """``q`` as a state id of the game, or an error naming the call and the state."""
+        if isinstance(q, (bool, np.bool_)) or not isinstance(q, numbers.Integral):
+            raise InvalidArgumentError(
+                f"{context}: state: expected a state id (an integer), got {q!r}"
+            )
+        v = int(q)
+        n = self.game.num_states
+        if not 0 <= v < n:
+            raise InvalidArgumentError(
+                f"{context}: state {v} does not exist (the game has {n} states)"
+            )
+        return v
 
     @cached_property
     def win(self) -> np.ndarray:
@@ -73,8 +109,12 @@ class Solution:
         return [order[bounds[i] : bounds[i + 1]] for i in range(self.num_layers)]
 
     def strategy_name(self, q: int) -> str | None:
-        """Name of WS(q), or None."""
-        a = int(self.strategy[q])
+        """Name of WS(q), or None.
+
+        Raises:
+            InvalidArgumentError: ``q`` is not a state of the game.
+        """
+        a = int(self.strategy[self._state(q, "strategy_name()")])
         return None if a < 0 else self.game.sys_actions[a]
 
     def strategy_names(self) -> list[str | None]:
@@ -83,7 +123,12 @@ class Solution:
         return [None if a < 0 else names[a] for a in self.strategy.tolist()]
 
     def allow(self, q: int) -> list[str]:
-        """Names of the system actions (allow(q)) at ``q`` whose successor is in Win₁."""
+        """Names of the system actions (allow(q)) at ``q`` whose successor is in Win₁.
+
+        Raises:
+            InvalidArgumentError: ``q`` is not a state of the game.
+        """
+        q = self._state(q, "allow()")
         if self.game.owner[q] != Player.SYSTEM:
             return []
         lo, hi = int(self.game.offsets[q]), int(self.game.offsets[q + 1])
@@ -113,6 +158,19 @@ class Solution:
         Returns None, or the first violated property.
         """
         return self.core.certify()
+
+    def verify(self) -> str | None:
+        """Deprecated: the old name of :meth:`certify`, which it calls.
+
+        Renamed so as not to be confused with :func:`sensynth.verify`, the closed-loop
+        verification. Returns None, or the first violated property.
+        """
+        warnings.warn(
+            "Solution.verify() is deprecated: use Solution.certify() (the same check)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.certify()
 
     def __repr__(self) -> str:
         return (
