@@ -2,7 +2,11 @@
 the option or the file key the user wrote, the command line reports it as one line (exit 2),
 and a failed command leaves no file behind."""
 
+import os
 import pickle
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -202,3 +206,61 @@ def test_labels_in_a_game_file_say_what_to_do(tmp_path, capsys):
         match=r'states\[0\]\.labels: .*remove it .*"accepting".* kind "arena" with a "spec"',
     ):
         ss.load(path)
+
+
+# --- 5. a bad environment setting: one line, exit 2, from the command line ------------------------
+
+
+@pytest.mark.parametrize(
+    ("env", "argv"),
+    [
+        ({"SENSYNTH_THREADS": "0"}, ["solve", GAME]),
+        ({"SENSYNTH_THREADS": "many"}, ["wumpus"]),
+        ({"SENSYNTH_PRODUCT": "stored"}, ["exact", GAME]),
+        ({"SENSYNTH_THREADS": "0"}, ["--version"]),
+    ],
+)
+def test_bad_environment_setting_in_main(monkeypatch, capsys, env, argv):
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    (name,) = env
+    one_line_error(capsys, argv, f'sensynth: error: {name}="{env[name]}"')
+
+
+def _console_script() -> str | None:
+    exe = Path(sys.executable).parent / "sensynth"
+    return str(exe) if exe.exists() else shutil.which("sensynth")
+
+
+@pytest.mark.parametrize("how", ["script", "module"])
+@pytest.mark.parametrize(
+    ("name", "value", "argv"),
+    [
+        ("SENSYNTH_THREADS", "0", ["solve", GAME]),
+        ("SENSYNTH_THREADS", "many", ["wumpus"]),
+        ("SENSYNTH_PRODUCT", "stored", ["exact", GAME]),
+        ("SENSYNTH_THREADS", "0", ["--version"]),
+    ],
+)
+def test_bad_environment_setting_in_a_process(how, name, value, argv):
+    if how == "script":
+        script = _console_script()
+        if script is None:
+            pytest.skip("no sensynth console script next to this interpreter")
+        cmd = [script, *argv]
+    else:
+        cmd = [sys.executable, "-m", "sensynth.cli", *argv]
+    env = {**os.environ, name: value}
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f'sensynth: error: {name}="{value}": expected ')
+    assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr and p.stdout == ""
+
+
+def test_importing_the_library_still_raises():
+    env = {**os.environ, "SENSYNTH_PRODUCT": "stored"}
+    p = subprocess.run(
+        [sys.executable, "-c", "import sensynth"], capture_output=True, text=True, env=env
+    )
+    assert p.returncode == 1
+    assert 'InvalidArgumentError: SENSYNTH_PRODUCT="stored"' in p.stderr

@@ -6,6 +6,13 @@ complete information, then act on beliefs with a planner that senses only when i
 """
 
 from . import _core, errors
+from ._environment import check_environment as _check_environment
+from ._environment import started_as_command as _started_as_command
+
+# A bad SENSYNTH_* setting fails the import; the sensynth command reports it itself, as one
+# line (its entry point runs after this import, see _environment).
+if not _started_as_command():
+    _check_environment()
 from .controller import ControllerMachine, export_controller
 from .errors import (
     BudgetError,

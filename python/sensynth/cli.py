@@ -1185,6 +1185,14 @@ def _one_line(text: str) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sensynth`` console script; returns the exit status."""
+    from ._environment import check_environment
+
+    try:
+        # Importing the package left this check to the command (see sensynth._environment).
+        check_environment()
+    except SensynthError as e:
+        print(f"sensynth: error: {_one_line(str(e))}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -17,7 +17,9 @@ use sensynth_core::progress::ProgressMode;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    sensynth_core::parallel::check_environment().map_err(errors::to_py)?;
+    // The environment is checked by `sensynth/__init__.py` (check_environment), not here: a
+    // failed extension import could not be reported by the command line as one line.
+    m.add_function(wrap_pyfunction!(check_environment, m)?)?;
     m.add_class::<game::ModelBuilder>()?;
     m.add_class::<game::Arena>()?;
     m.add_class::<game::Dba>()?;
@@ -77,6 +79,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         sensynth_core::game::Player::Environment as u8,
     )?;
     Ok(())
+}
+
+/// Check the environment variables the core reads (`SENSYNTH_THREADS`, `SENSYNTH_PRODUCT`,
+/// `SENSYNTH_TIMINGS`): an `InvalidArgumentError` naming the variable and its value.
+#[pyfunction]
+fn check_environment() -> PyResult<()> {
+    sensynth_core::parallel::check_environment().map_err(errors::to_py)
 }
 
 /// Use `threads` threads in the core's parallel passes (None: the default).
