@@ -7,6 +7,7 @@ import pickle
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ import pytest
 
 import sensynth as ss
 from sensynth.cli import main
+from sensynth.output import OutputError, check_target, together, write_text
 
 ROOT = Path(__file__).parent.parent
 DATA = Path(__file__).parent / "data"
@@ -264,3 +266,75 @@ def test_importing_the_library_still_raises():
     )
     assert p.returncode == 1
     assert 'InvalidArgumentError: SENSYNTH_PRODUCT="stored"' in p.stderr
+
+
+# --- 6. a failed command leaves nothing behind ----------------------------------------------------
+
+
+def unwritable(name: str) -> str:
+    """A path that passes the up-front checks (even for root) but cannot be created."""
+    for parent in ("/sys", "/proc"):
+        path = f"{parent}/{name}"
+        try:
+            check_target(path)
+        except OutputError:
+            continue
+        try:
+            fd, tmp = tempfile.mkstemp(dir=parent)
+        except OSError:
+            return path
+        os.close(fd)
+        os.unlink(tmp)
+    pytest.skip("no directory that refuses new files even to this user")
+
+
+def test_export_writes_every_file_or_none(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    bad = unwritable("c.py")
+    one_line_error(capsys, ["export", GAME, "--controller", "c.json", "--python", bad], bad)
+    assert listing(tmp_path) == []
+    # The same files, all writable: all written.
+    code, _, _ = run(capsys, ["export", GAME, "--controller", "c.json", "--python", "c.py"])
+    assert code == 0 and listing(tmp_path) == ["c.json", "c.py"]
+
+
+def test_run_writes_plot_and_animation_or_neither(tmp_path, capsys):
+    bad = unwritable("a.gif")
+    plot = tmp_path / "p.png"
+    one_line_error(capsys, ["wumpus", "--steps", "3", "--plot", str(plot), "--gif", bad], bad)
+    assert listing(tmp_path) == []
+
+
+def test_together_puts_every_file_in_place_at_the_end(tmp_path):
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    a.write_text("old")
+    with together():
+        write_text(a, "new a")
+        write_text(b, "new b")
+        assert a.read_text() == "old" and not b.exists()  # nothing in place yet
+        with together():  # a nested block joins the outer one
+            write_text(tmp_path / "c.txt", "c")
+        assert not (tmp_path / "c.txt").exists()
+    assert (a.read_text(), b.read_text()) == ("new a", "new b")
+    assert listing(tmp_path) == ["a.txt", "b.txt", "c.txt"]
+
+
+@pytest.mark.parametrize(
+    "exc", [OutputError("x: cannot write"), RuntimeError("boom"), KeyboardInterrupt()]
+)
+def test_together_failure_leaves_every_target_as_it_was(tmp_path, exc):
+    a = tmp_path / "a.txt"
+    a.write_text("old")
+    with pytest.raises(type(exc)), together():
+        write_text(a, "new")
+        write_text(tmp_path / "b.txt", "b")
+        raise exc
+    assert a.read_text() == "old"
+    assert listing(tmp_path) == ["a.txt"]  # no b.txt, no temporary file
+
+
+def test_together_writes_special_files_at_the_end(tmp_path):
+    with together():
+        write_text("/dev/null", "ignored")
+        write_text(tmp_path / "a.txt", "a")
+    assert listing(tmp_path) == ["a.txt"]

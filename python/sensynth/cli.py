@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .errors import BudgetError, SensynthError
-from .output import OutputError, check_target
+from .output import OutputError, check_target, together
 
 #: Exit status of a model whose initial belief is not winning (a result, not an error).
 EXIT_NOT_WINNABLE = 3
@@ -441,13 +441,15 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
 def _cmd_wumpus(args: argparse.Namespace) -> int:
     from .gridworld import Scenario
 
-    return _cmd_experiment(args, Scenario.default(args.size))
+    with together():  # the plot and the animation, both or neither
+        return _cmd_experiment(args, Scenario.default(args.size))
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .gridworld import Scenario
 
-    return _cmd_experiment(args, Scenario.load(args.scenario))
+    with together():  # the plot and the animation, both or neither
+        return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
 def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
@@ -640,8 +642,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
                 f"(at most {DOT_MAX_NODES:,}); nothing written"
             )
         texts.append((args.dot, m.to_dot()))
-    for path, text in texts:
-        write_text(path, text)
+    with together():  # every file or none
+        for path, text in texts:
+            write_text(path, text)
     if args.json:
         _print_json(
             {

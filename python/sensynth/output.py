@@ -12,18 +12,99 @@ would replace the device or pipe with a plain file, which is never what ``--gif 
 means, and such a target has no "half-written" state a later reader could see.
 
 Every failure is an :class:`OutputError` whose message is one line naming the path.
+
+A command that writes several files writes them inside :func:`together`: each is written to
+its temporary file as above, but all are renamed into place only when the block ends without
+an error, so a failed command leaves none of them behind (and no temporary file).
 """
 
 from __future__ import annotations
 
+import io
 import os
 import stat
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 from .errors import OutputError
+
+
+@dataclass(frozen=True)
+class _Staged:
+    """A file written inside :func:`together`, put in place when the block ends."""
+
+    target: Path
+    #: The temporary file to rename onto a regular target.
+    tmp: str | None = None
+    #: The content of a special target (a FIFO, ``/dev/stdout``), written at the end.
+    data: bytes | str | None = None
+
+
+_batch: ContextVar[list[_Staged] | None] = ContextVar("sensynth_output_batch", default=None)
+
+
+@contextmanager
+def together() -> Iterator[None]:
+    """Write the files of this block (:func:`atomic_write`) all at its end, or none of them.
+
+    Each file is written in full to a temporary file in its own directory as it comes; when
+    the block ends without an error the temporary files are renamed into place (and special
+    targets written), and when it raises (a file that cannot be written, any other error,
+    ``KeyboardInterrupt``) they are removed and every target is left as it was. A nested block
+    joins the outer one.
+
+    Raises:
+        OutputError: A file cannot be put in place at the end (those not yet renamed are
+            removed).
+    """
+    if _batch.get() is not None:
+        yield
+        return
+    staged: list[_Staged] = []
+    token = _batch.set(staged)
+    try:
+        yield
+    except BaseException:
+        _discard(staged)
+        raise
+    finally:
+        _batch.reset(token)
+    _commit(staged)
+
+
+def _discard(staged: list[_Staged]) -> None:
+    for s in staged:
+        if s.tmp is not None:
+            try:
+                os.unlink(s.tmp)
+            except OSError:
+                pass
+
+
+def _commit(staged: list[_Staged]) -> None:
+    # Renames first (they do not fail on a checked directory), special targets last.
+    for i, s in enumerate(staged):
+        if s.tmp is None:
+            continue
+        try:
+            os.replace(s.tmp, s.target)
+        except OSError as e:
+            _discard(staged[i:])
+            raise OutputError(f"{s.target}: cannot write: {_reason(e)}") from None
+    for s in staged:
+        if s.data is None:
+            continue
+        binary = isinstance(s.data, bytes)
+        try:
+            with open(s.target, "wb" if binary else "w", encoding=None if binary else "utf-8") as f:
+                f.write(s.data)
+        except OSError as e:
+            raise OutputError(f"{s.target}: cannot write: {_reason(e)}") from None
 
 
 def _umask() -> int:
@@ -79,11 +160,19 @@ def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], *, binary
     Raises:
         OutputError: The target is a directory, its directory is missing or not writable, or
             the write failed (the temporary file is removed and the target left unchanged).
+
+    Inside :func:`together` the file is put in place when the block ends.
     """
     p = check_target(path)
     mode = "wb" if binary else "w"
     encoding = None if binary else "utf-8"
+    batch = _batch.get()
     if p.exists() and not p.is_file():
+        if batch is not None:
+            buf: io.BytesIO | io.StringIO = io.BytesIO() if binary else io.StringIO()
+            write(buf)
+            batch.append(_Staged(p, data=buf.getvalue()))
+            return
         try:
             with open(p, mode, encoding=encoding) as f:
                 write(f)
@@ -101,6 +190,9 @@ def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], *, binary
             os.fsync(f.fileno())
         # mkstemp makes the file private (0600); the result gets the usual permissions.
         os.chmod(tmp, 0o666 & ~_umask())
+        if batch is not None:
+            batch.append(_Staged(p, tmp=tmp))
+            return
         os.replace(tmp, p)
     except BaseException as e:
         try:
@@ -117,4 +209,4 @@ def write_text(path: str | Path, text: str) -> None:
     atomic_write(path, lambda f: f.write(text), binary=False)
 
 
-__all__ = ["OutputError", "atomic_write", "check_target", "write_text"]
+__all__ = ["OutputError", "atomic_write", "check_target", "together", "write_text"]
