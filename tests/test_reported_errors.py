@@ -338,3 +338,35 @@ def test_together_writes_special_files_at_the_end(tmp_path):
         write_text("/dev/null", "ignored")
         write_text(tmp_path / "a.txt", "a")
     assert listing(tmp_path) == ["a.txt"]
+
+
+# --- 7. budget errors name what raises the limit, or nothing --------------------------------------
+
+
+def test_sweep_points_budget_names_no_option(tmp_path, capsys):
+    values = ", ".join(str(i) for i in range(1001))
+    path = tmp_path / "big.toml"
+    path.write_text(
+        f'default = {{ size = 5 }}\njob = "run"\n[axes]\nseed = [{values}]\n"run.steps" = [{values}]\n'
+    )
+    err = one_line_error(capsys, ["sweep", str(path)], "1,002,001 points, over 1,000,000")
+    assert "--max" not in err and "set with" not in err
+
+
+def test_map_cell_budget_names_no_option(tmp_path, capsys):
+    (tmp_path / "m.map").write_text("type octile\nheight 2000\nwidth 2000\nmap\n")
+    text = WUMPUS7.replace("width = 7\nheight = 7\nobstacles = []", 'map = "m.map"')
+    path = scenario_file(tmp_path, text)
+    for argv in (["run", str(path)], ["run", str(path), "--max-states", "10"]):
+        err = one_line_error(capsys, argv, "4,000,000 cells, over the limit of 1,048,576")
+        assert "--max" not in err and "set with" not in err
+
+
+def test_product_budgets_still_name_their_options(capsys):
+    one_line_error(
+        capsys,
+        ["solve", str(DATA / "tiny_arena.json"), "--max-states", "1"],
+        "(set with --max-states)",
+    )
+    err = one_line_error(capsys, ["wumpus", "--max-memory", "0.000001"], "(set with --max-memory)")
+    assert "--max-states" not in err

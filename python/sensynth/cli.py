@@ -1182,6 +1182,22 @@ def _input_of(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _budget_hint(e: BudgetError, args: argparse.Namespace) -> str:
+    """The options that raise the budget ``e`` is about (the core names the budget only).
+
+    ``--max-states`` when the user set it and the product's states are over it,
+    ``--max-memory`` for a memory budget; nothing for the fixed limits (grid cells, sweep
+    points, file sizes, 32-bit ids), which no option raises.
+    """
+    msg = str(e)
+    options = []
+    if getattr(args, "max_states", None) is not None and "number of product states" in msg:
+        options.append("--max-states")
+    if hasattr(args, "max_memory") and "memory budget" in msg:
+        options.append("--max-memory")
+    return f" (set with {', '.join(options)})" if options else ""
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -1207,11 +1223,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog = f"sensynth {args.command}"
         print(f"{prog}: error: {e} (see `{prog} --help`)", file=sys.stderr)
     except BudgetError as e:
-        # The core names the budget, not the option that set it.
-        print(
-            f"sensynth: error: {_one_line(str(e))} (set with --max-states, --max-memory)",
-            file=sys.stderr,
-        )
+        print(f"sensynth: error: {_one_line(str(e))}{_budget_hint(e, args)}", file=sys.stderr)
     except SensynthError as e:
         print(f"sensynth: error: {_one_line(str(e))}", file=sys.stderr)
     except UnicodeDecodeError as e:
