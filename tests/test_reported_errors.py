@@ -370,3 +370,60 @@ def test_product_budgets_still_name_their_options(capsys):
     )
     err = one_line_error(capsys, ["wumpus", "--max-memory", "0.000001"], "(set with --max-memory)")
     assert "--max-states" not in err
+
+
+# --- 8. rates that sum to 1 or more name where each came from -------------------------------------
+
+
+NOISY = WUMPUS7.replace(
+    'cells = "all"        # smell(x, y) for every cell', 'cells = "all"\nfalse_negative = 0.5'
+)
+
+
+def test_rates_from_the_command_line_name_the_options(tmp_path, capsys):
+    path = scenario_file(tmp_path, WUMPUS7)
+    err = one_line_error(
+        capsys,
+        ["run", str(path), "--false-positive", "0.6", "--false-negative", "0.5"],
+        "argument --false-positive/--false-negative: 0.6 + 0.5 = 1.1 must be below 1",
+    )
+    assert "wumpus7" not in err and ": t:" not in err
+
+
+def test_a_rate_from_the_file_names_the_file_and_key(tmp_path, capsys):
+    path = scenario_file(tmp_path, NOISY)
+    one_line_error(
+        capsys,
+        ["run", str(path), "--false-positive", "0.6"],
+        f"argument --false-positive: 0.6 + 0.5 ({path}: sensors.false_negative) = 1.1",
+    )
+    over = NOISY.replace(
+        "[task]", "[sensors.overrides]\nsmell_1_1 = { false_positive = 0.45 }\n\n[task]"
+    )
+    path = scenario_file(tmp_path, over.replace("false_negative = 0.5\n", ""), "o.toml")
+    one_line_error(
+        capsys,
+        ["run", str(path), "--false-negative", "0.6"],
+        f"argument --false-negative: 0.45 ({path}: sensors.overrides.smell_1_1.false_positive) + 0.6",
+    )
+
+
+def test_rates_all_from_the_file_name_the_file_and_keys(tmp_path, capsys):
+    path = scenario_file(
+        tmp_path,
+        NOISY.replace("false_negative = 0.5", "false_negative = 0.5\nfalse_positive = 0.6"),
+    )
+    one_line_error(
+        capsys,
+        ["run", str(path)],
+        f"{path}:",
+        "sensors.false_positive: false_positive + false_negative = 1.1",
+    )
+
+
+def test_rates_below_one_still_run(tmp_path, capsys):
+    path = scenario_file(tmp_path, NOISY)
+    code, out, _ = run(
+        capsys, ["run", str(path), "--false-positive", "0.4", "--steps", "3", "--json"]
+    )
+    assert code == 0 and '"steps": 3' in out

@@ -32,6 +32,7 @@ from typing import Any, NoReturn
 
 from .errors import BudgetError, SensynthError
 from .output import OutputError, check_target, together
+from .schema import key_path
 
 #: Exit status of a model whose initial belief is not winning (a result, not an error).
 EXIT_NOT_WINNABLE = 3
@@ -356,6 +357,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         reading_budget=args.reading_budget,
     )
     if (args.false_positive, args.false_negative, args.delay) != (None, None, None):
+        _check_rates(args, scenario)
         scenario = scenario.with_noise(
             false_positive=args.false_positive,
             false_negative=args.false_negative,
@@ -436,6 +438,43 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     if args.gif:
         _say(con, f"animation written to {args.gif}")
     return status
+
+
+def _check_rates(args: argparse.Namespace, scenario: Any) -> None:
+    """Every sensor's rates, after --false-positive/--false-negative, sum below 1.
+
+    The defaults those options replace and the per-sensor overrides they keep come from the
+    scenario; an error names each rate by its option or by its file and key.
+    """
+    noise = scenario.noise
+    given = {"false_positive": args.false_positive, "false_negative": args.false_negative}
+    # The [sensors] defaults, then each sensor's overrides of rates (tables have no rates).
+    tables = [(("sensors",), None, None)] + [
+        (("sensors", "overrides", name), fp, fn)
+        for name, fp, fn, _, rows in noise.overrides
+        if rows is None
+    ]
+    for key, own_fp, own_fn in tables:
+        options: list[str] = []
+        rates: list[float] = []
+        parts: list[str] = []
+        for what, own in (("false_positive", own_fp), ("false_negative", own_fn)):
+            if own is None and given[what] is not None:
+                option = "--" + what.replace("_", "-")
+                options.append(option)
+                rates.append(given[what])
+                parts.append(str(given[what]))
+                continue
+            value = own if own is not None else getattr(noise, what)
+            rates.append(value)
+            owner = key if own is not None else ("sensors",)
+            place = f"{scenario.source}: " if scenario.source else ""
+            parts.append(f"{value} ({place}{key_path((*owner, what))})")
+        if options and sum(rates) >= 1:
+            raise _UsageError(
+                f"argument {'/'.join(options)}: {' + '.join(parts)} = {sum(rates)} must be "
+                "below 1 (at 1 the answer says nothing, above it inverts the truth)"
+            )
 
 
 def _cmd_wumpus(args: argparse.Namespace) -> int:
