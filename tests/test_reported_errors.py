@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 
 import sensynth as ss
 from sensynth.cli import main
+from sensynth.gridworld import Scenario
 from sensynth.output import OutputError, check_target, together, write_text
 
 ROOT = Path(__file__).parent.parent
@@ -47,6 +49,21 @@ def scenario_file(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
     p = tmp_path / name
     p.write_text(text)
     return p
+
+
+# --- 1. a task without a deterministic Büchi automaton names the file and task.ltl ----------------
+
+
+def test_task_without_dba_names_file_and_key(tmp_path, capsys):
+    text = WUMPUS7.replace('ltl = "GF(r1 & F(r2 & F r3)) & G !crash"', 'ltl = "FG r1"')
+    path = scenario_file(tmp_path, text)
+    line = text.splitlines().index('ltl = "FG r1"') + 1
+    with pytest.raises(ss.SpecError, match=rf"^{path}:{line}: task\.ltl: 'FG r1' has no deter"):
+        Scenario.load(path)
+    one_line_error(capsys, ["run", str(path)], f"{path}:{line}: task.ltl:", "persistence")
+    # Built in code, the scenario names the key (no file).
+    with pytest.raises(ss.SpecError, match=r"^task\.ltl: 'FG r1' has no deterministic"):
+        replace(Scenario.default(), task="FG r1", source=None)
 
 
 # --- 2, 3. arrays name the parameter the user passed ----------------------------------------------
@@ -427,3 +444,18 @@ def test_rates_below_one_still_run(tmp_path, capsys):
         capsys, ["run", str(path), "--false-positive", "0.4", "--steps", "3", "--json"]
     )
     assert code == 0 and '"steps": 3' in out
+
+
+# --- 9. a map that is a directory -----------------------------------------------------------------
+
+
+def test_map_directory_is_named_a_directory(tmp_path):
+    (tmp_path / "maps").mkdir()
+    text = WUMPUS7.replace("width = 7\nheight = 7\nobstacles = []", 'map = "maps"')
+    path = scenario_file(tmp_path, text)
+    with pytest.raises(
+        ss.FormatError, match=r"grid\.map: map file '.*maps' is a directory, not a map file"
+    ):
+        Scenario.load(path)
+    with pytest.raises(ss.FormatError, match=r"grid\.map: map file '.*nope\.map' not found"):
+        Scenario.load(scenario_file(tmp_path, text.replace('"maps"', '"nope.map"'), "n.toml"))

@@ -128,6 +128,28 @@ def formula_aps(formula: str) -> list[str]:
     return sorted(str(a) for a in _spot().atomic_prop_collect(f))
 
 
+def _class_problem(spot, f, formula: str) -> str | None:  # noqa: ANN001 - spot's own types
+    cls = spot.mp_class(f)
+    if cls in _DBA_CLASSES:
+        return None
+    return (
+        f"{formula!r} has no deterministic Büchi automaton "
+        f"(it is a {_CLASS_NAMES.get(cls, cls)} property)"
+    )
+
+
+def dba_problem(formula: str) -> str | None:
+    """Why an LTL formula has no deterministic Büchi automaton (None: it has one).
+
+    The check :func:`translate` makes (the formula's Manna-Pnueli class), without translating:
+    a file's reader uses it to report the formula at its own key.
+
+    Raises:
+        SpecError: The formula does not parse (one line, with the column).
+    """
+    return _class_problem(_spot(), _parse("dba_problem()", formula), formula)
+
+
 def translate(formula: str, *, props: Iterable[str] | None = None) -> Automaton:
     """Translate an LTL formula into a complete, state-based DBA with Spot.
 
@@ -163,12 +185,10 @@ def translate(formula: str, *, props: Iterable[str] | None = None) -> Automaton:
                 f"translate(): unknown proposition {unknown[0]!r} in {formula!r} "
                 f"(known: {', '.join(known) or 'none'})"
             )
+    problem = _class_problem(spot, f, formula)
+    if problem is not None:
+        raise SpecError(f"translate(): {problem}")
     cls = spot.mp_class(f)
-    if cls not in _DBA_CLASSES:
-        raise SpecError(
-            f"translate(): {formula!r} has no deterministic Büchi automaton "
-            f"(it is a {_CLASS_NAMES.get(cls, cls)} property)"
-        )
     aut = _dba(spot, f)
     if aut is None:  # pragma: no cover - would be a bug in Spot, or in the argument above
         raise SpecError(
@@ -245,4 +265,4 @@ def from_hoa(source: str | Path) -> Automaton:
     return Automaton(core=_core.Dba.from_hoa(source), hoa=source)
 
 
-__all__ = ["Automaton", "formula_aps", "from_hoa", "translate"]
+__all__ = ["Automaton", "dba_problem", "formula_aps", "from_hoa", "translate"]

@@ -62,7 +62,7 @@ from pydantic_core import ErrorDetails, PydanticCustomError
 
 from ..errors import BudgetError, FormatError, InvalidArgumentError, ModelError, SpecError
 from ..game import Arena, Game, product
-from ..ltl import formula_aps
+from ..ltl import dba_problem, formula_aps
 from ..noisy import per_state, truth_rows
 from ..schema import (
     TOML,
@@ -593,7 +593,14 @@ def _with_map(doc: _ScenarioDoc, where: _Where) -> _ScenarioDoc:
     base = Path(where.source).parent if where.source else Path.cwd()
     path = base / g.map
     if not path.is_file():
-        raise where.error(FormatError, ("grid", "map"), f"map file {str(path)!r} not found")
+        what = (
+            "is a directory, not a map file"
+            if path.is_dir()
+            else "is not a regular file"
+            if path.exists()
+            else "not found"
+        )
+        raise where.error(FormatError, ("grid", "map"), f"map file {str(path)!r} {what}")
     m = load_map(path, cell=1 if g.cell is None else g.cell)
     for name, found in (("width", m.width), ("height", m.height)):
         given = getattr(g, name)
@@ -731,7 +738,7 @@ def _check_lists(doc: _ScenarioDoc, where: _Where) -> None:
 
 
 def _task_problem(task: str, regions: Mapping[str, object]) -> str | None:
-    """What is wrong with a task over these regions (unknown proposition, parse error)."""
+    """What is wrong with a task over these regions (parse error, unknown proposition, no DBA)."""
     try:
         aps = formula_aps(task)
     except SpecError as e:
@@ -741,7 +748,9 @@ def _task_problem(task: str, regions: Mapping[str, object]) -> str | None:
     for ap in aps:
         if ap not in props:
             return f"unknown region {ap!r} in the task (known: {', '.join(sorted(props))})"
-    return None
+    # The product needs a deterministic Büchi automaton: a task without one (FG r1) is
+    # reported here, at its key, not when the game is built.
+    return dba_problem(task)
 
 
 def _build(doc: _ScenarioDoc, where: _Where) -> Gridworld:
@@ -914,7 +923,8 @@ class Scenario:
             ModelError: Cells outside the grid, on obstacles, an empty region...
             BudgetError: The file or the world it declares is too large (checked before
                 anything is enumerated).
-            SpecError: The task does not parse or names an unknown region.
+            SpecError: The task does not parse, names an unknown region or has no
+                deterministic Büchi automaton.
         """
         p = Path(path)
         data = read_bounded(p, MAX_FILE_BYTES)
