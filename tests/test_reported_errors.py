@@ -459,3 +459,37 @@ def test_map_directory_is_named_a_directory(tmp_path):
         Scenario.load(path)
     with pytest.raises(ss.FormatError, match=r"grid\.map: map file '.*nope\.map' not found"):
         Scenario.load(scenario_file(tmp_path, text.replace('"maps"', '"nope.map"'), "n.toml"))
+
+
+# --- 11. no stray files at the top of the checkout ------------------------------------------------
+
+
+CHECK_TREE = ROOT / ".ci" / "check-tree"
+
+
+def _git(*args: str, cwd: Path) -> None:
+    subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True)
+
+
+def test_check_tree_refuses_a_leftover(tmp_path):
+    if not CHECK_TREE.exists() or shutil.which("git") is None:
+        pytest.skip("not in a checkout with .ci/check-tree and git")
+    _git("init", "-q", cwd=tmp_path)
+    for name in ("README.md", "Cargo.toml", "new_rank.txt"):
+        (tmp_path / name).write_text("x\n")
+    (tmp_path / "python").mkdir()
+    (tmp_path / "python" / "m.py").write_text("x\n")
+    _git("add", ".", cwd=tmp_path)
+    p = subprocess.run([str(CHECK_TREE), str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 1
+    assert "new_rank.txt" in p.stderr and "README.md" not in p.stderr and "python" not in p.stderr
+    _git("rm", "-q", "--cached", "new_rank.txt", cwd=tmp_path)
+    p = subprocess.run([str(CHECK_TREE), str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+
+
+def test_this_checkout_has_no_leftovers():
+    if not CHECK_TREE.exists() or not (ROOT / ".git").exists() or shutil.which("git") is None:
+        pytest.skip("not in a git checkout")
+    p = subprocess.run([str(CHECK_TREE)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
