@@ -9,8 +9,8 @@ core's ModelError (or SpecError), prefixed with the file.
 import copy
 import json
 import re
-import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,15 +21,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import sensynth as ss
+import sensynth.io
 from sensynth.io import find_line, game_to_dict
-from sensynth.schema import key_path
+from sensynth.schema import MAX_LOCATED, key_path
 from strategies import ENV_ACTIONS, SYS_ACTIONS, ref_games
 
 DATA = Path(__file__).parent / "data"
 GAME = json.loads((DATA / "tiny_game.json").read_text())
 ARENA = json.loads((DATA / "tiny_arena.json").read_text())
-# A malformed file is reported in well under a second, whatever its size.
-FAST = 2.0
 
 
 # --- the corpus: documents with one fault ---------------------------------------------------
@@ -360,20 +359,50 @@ def line_of(doc: dict[str, Any], path: tuple[str | int, ...]) -> int | None:
     return None
 
 
+@dataclass
+class Work:
+    """What a failed load did: line look-ups (each reads the text) and models built."""
+
+    lines: int = 0
+    builds: int = 0
+
+
+@contextmanager
+def counted_work() -> Iterator[Work]:
+    work = Work()
+    find, builder = sensynth.io.find_line, ss._core.ModelBuilder
+
+    def count_line(*args: Any) -> Any:
+        work.lines += 1
+        return find(*args)
+
+    def count_build(*args: Any) -> Any:
+        work.builds += 1
+        return builder(*args)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sensynth.io, "find_line", count_line)
+        mp.setattr(ss._core, "ModelBuilder", count_build)
+        yield work
+
+
 def check_error(
     call: Callable[[], Any], exc: type | tuple[type, ...], head: str, fragment: str
 ) -> str:
-    t0 = time.perf_counter()
-    with pytest.raises(ss.SensynthError) as info:
+    with counted_work() as work, pytest.raises(ss.SensynthError) as info:
         call()
-    elapsed = time.perf_counter() - t0
     e = info.value
     msg = str(e)
     assert isinstance(e, exc), f"expected {exc}, got {type(e).__name__}: {msg}"
     assert msg and "\n" not in msg and msg == msg.strip(), f"not one line: {msg!r}"
     assert msg.startswith(head), f"{msg!r} does not start with {head!r}"
     assert re.search(fragment, msg), f"{msg!r} does not say {fragment!r}"
-    assert elapsed < FAST, f"{elapsed:.2f} s to fail"
+    # Fast whatever the file's size (counted, not timed): the first error is located with a
+    # bounded number of line look-ups, however many the report holds, and a malformed
+    # document is refused before any model is built (a model's error is its one build's).
+    assert work.lines <= MAX_LOCATED + 1, f"{work.lines} line look-ups: {msg}"
+    builds = 0 if isinstance(e, ss.FormatError) else 1
+    assert work.builds <= builds, f"{work.builds} models built: {msg}"
     return msg
 
 

@@ -9,9 +9,11 @@ schema (fingerprints recorded from it), and random valid scenarios round-trip.
 from __future__ import annotations
 
 import hashlib
-import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -19,12 +21,66 @@ from hypothesis import strategies as st
 
 import sensynth as ss
 from sensynth.gridworld import Gridworld, Scenario, Wumpus
+from sensynth.gridworld import scenario as scenario_module
 from sensynth.gridworld.domain import MAX_GRID_CELLS, format_bytes
-from sensynth.gridworld.scenario import MAX_FILE_BYTES, find_line, key_path
+from sensynth.gridworld.scenario import MAX_FILE_BYTES, MAX_LISTED_CELLS, find_line, key_path
 from sensynth.ltl import formula_aps
+from sensynth.schema import MAX_LOCATED
 
 SCENARIOS = Path(__file__).parent.parent / "python" / "sensynth" / "gridworld" / "scenarios"
-FAST = 1.0  # seconds: a bad file fails before anything large is built
+# A bad file fails before anything large is built: the work is counted (cells enumerated,
+# lines looked up, arenas built), not timed, so that a loaded machine fails no test.
+#: Cells the corpus files declare, at most (BASE lists 23): none enumerates more.
+CORPUS_CELLS = 100
+#: Cells of the default scenario file's Wumpus ring, which Scenario.default() starts from.
+DEFAULT_RING = 16
+
+
+@dataclass
+class Work:
+    """What a load did: cells enumerated from lists and rects, line look-ups (each reads the
+    text), Wumpus region cells listed (by the loader or Scenario.default) and arenas built."""
+
+    cells: int = 0
+    lines: int = 0
+    region_cells: int = 0
+    arenas: int = 0
+
+
+@contextmanager
+def counted_work() -> Iterator[Work]:
+    work = Work()
+    enumerate_, find, wumpus, arena = (
+        scenario_module._enumerate,
+        scenario_module.find_line,
+        scenario_module.Wumpus,
+        Gridworld.arena,
+    )
+
+    def count_cells(cells: Any) -> Any:
+        out = enumerate_(cells)
+        work.cells += len(out)
+        return out
+
+    def count_line(*args: Any) -> Any:
+        work.lines += 1
+        return find(*args)
+
+    def count_region(region: Any, start: Any = None) -> Any:
+        work.region_cells += len(region)
+        return wumpus(region, start)
+
+    def count_arena(self: Any, **kw: Any) -> Any:
+        work.arenas += 1
+        return arena(self, **kw)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(scenario_module, "_enumerate", count_cells)
+        mp.setattr(scenario_module, "find_line", count_line)
+        mp.setattr(scenario_module, "Wumpus", count_region)
+        mp.setattr(Gridworld, "arena", count_arena)
+        yield work
+
 
 BASE = """\
 name = "base"
@@ -239,10 +295,8 @@ def test_bad_scenario_gives_one_clear_error(tmp_path, case):
         path.write_bytes(case.content)
     else:
         path.write_text(case.content, encoding="utf-8")
-    t0 = time.perf_counter()
-    with pytest.raises(ss.SensynthError) as info:
+    with counted_work() as work, pytest.raises(ss.SensynthError) as info:
         Scenario.load(path)
-    elapsed = time.perf_counter() - t0
     msg = str(info.value)
     assert type(info.value) is case.exc, msg
     assert "\n" not in msg and "\r" not in msg, msg
@@ -252,7 +306,14 @@ def test_bad_scenario_gives_one_clear_error(tmp_path, case):
     assert case.what in msg, msg
     if case.at is not None:
         assert msg.startswith(f"{path}:{line_of(case.content, case.at)}: "), msg
-    assert elapsed < FAST, f"{elapsed:.2f} s: {msg}"
+    # Sizes are checked from the declared numbers, before any cell is enumerated; nothing past
+    # what the file lists is enumerated, the error is located with bounded look-ups, and
+    # loading builds no arena.
+    if case.exc is ss.BudgetError:
+        assert work.cells == 0, f"{work.cells} cells enumerated: {msg}"
+    assert work.cells <= CORPUS_CELLS, f"{work.cells} cells enumerated: {msg}"
+    assert work.lines <= MAX_LOCATED + 1, f"{work.lines} line look-ups: {msg}"
+    assert work.arenas == 0, msg
 
 
 def test_oversized_file_is_refused_before_parsing(tmp_path):
@@ -283,10 +344,13 @@ def test_from_dict_names_keys_without_lines():
 
 
 def test_default_huge_size_fails_fast():
-    t0 = time.perf_counter()
-    with pytest.raises(ss.BudgetError, match=r"size 100000.*10,000,000,000 cells, over the limit"):
+    # Refused from the layout's arithmetic: no region cell is listed but the default file's.
+    with (
+        counted_work() as work,
+        pytest.raises(ss.BudgetError, match=r"size 100000.*10,000,000,000 cells, over the limit"),
+    ):
         Scenario.default(100000)
-    assert time.perf_counter() - t0 < FAST
+    assert work.region_cells <= DEFAULT_RING and work.arenas == 0
 
 
 @pytest.mark.parametrize(
@@ -304,11 +368,10 @@ def test_default_huge_size_fails_fast():
     ],
 )
 def test_default_bad_arguments(args, exc, match):
-    t0 = time.perf_counter()
-    with pytest.raises(exc, match=match) as info:
+    with counted_work() as work, pytest.raises(exc, match=match) as info:
         Scenario.default(**args)
     assert "\n" not in str(info.value)
-    assert time.perf_counter() - t0 < FAST
+    assert work.region_cells <= DEFAULT_RING and work.arenas == 0
 
 
 @pytest.mark.parametrize(
@@ -327,15 +390,20 @@ def test_with_options_checked_by_the_same_schema(opts, match):
         Scenario.default().with_options(**opts)
 
 
-def test_huge_gridworld_refused_at_construction_and_arena_budget_before_allocation():
-    t0 = time.perf_counter()
+def test_huge_gridworld_refused_at_construction_and_arena_budget_before_allocation(monkeypatch):
     with pytest.raises(ss.BudgetError, match="over the limit of 1,048,576 cells"):
         Gridworld(10**6, 10**6, (0, 0), (Wumpus(((1, 1),)),))
-    # At the cell limit with one fixed Wumpus: valid, but its arena is refused from the sizes.
+    # At the cell limit with one fixed Wumpus: valid, but its arena is refused from the sizes,
+    # before any of its arrays exists (no cell listed, no component table built).
     w = Gridworld(1024, 1024, (0, 0), (Wumpus(((1, 1), (1, 2))),), sensing_radius=2)
+
+    def no_tables(*args: Any, **kw: Any) -> Any:
+        raise AssertionError("the arena's tables were built")
+
+    monkeypatch.setattr(ss.Arena, "from_components", no_tables)
     with pytest.raises(ss.BudgetError, match=r"4,194,304 states\) needs about \d[\d.,]* GiB"):
         w.arena(max_memory=2**30)
-    assert time.perf_counter() - t0 < FAST
+    assert not {"free_cells", "config_cells", "_cell_index"} & set(w.__dict__)
     assert w.num_free == MAX_GRID_CELLS
 
 
@@ -646,10 +714,12 @@ def mutated(draw, text: str) -> str:
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated(BASE))
 def test_mutated_files_load_or_give_one_line_error(text):
-    t0 = time.perf_counter()
-    try:
-        Scenario.from_text(text, source="m.toml")
-    except ss.SensynthError as e:
-        msg = str(e)
-        assert "\n" not in msg and msg.startswith("m.toml"), msg
-    assert time.perf_counter() - t0 < FAST
+    with counted_work() as work:
+        try:
+            Scenario.from_text(text, source="m.toml")
+        except ss.SensynthError as e:
+            msg = str(e)
+            assert "\n" not in msg and msg.startswith("m.toml"), msg
+    # Whatever the mutation declares, the loader enumerates within its budget and builds no
+    # arena.
+    assert work.cells <= MAX_LISTED_CELLS and work.arenas == 0
