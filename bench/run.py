@@ -772,7 +772,13 @@ def main() -> int:
         print(json.dumps(row), flush=True)
     elapsed = time.perf_counter() - t0
     text = report(rows, args, elapsed)
-    Path(args.out).write_text(text)
+    out = Path(args.out)
+    # Keep the block that bench/stochastic.py writes into the same report.
+    old = out.read_text() if out.exists() else ""
+    begin, end = "<!-- stochastic:begin -->", "<!-- stochastic:end -->"
+    if begin in old and end in old:
+        text = text.rstrip("\n") + "\n\n" + old[old.index(begin) : old.index(end) + len(end)] + "\n"
+    out.write_text(text)
     games = [r for r in rows if r["kind"] != "planner"]
     if games and Path(args.out).resolve() == (ROOT / "docs" / "benchmarks.md").resolve():
         # The figure belongs to the report of record: a partial run leaves it alone.

@@ -31,7 +31,8 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .errors import BudgetError, SensynthError
-from .output import OutputError, check_target
+from .output import OutputError, check_target, together
+from .schema import key_path
 
 #: Exit status of a model whose initial belief is not winning (a result, not an error).
 EXIT_NOT_WINNABLE = 3
@@ -356,6 +357,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         reading_budget=args.reading_budget,
     )
     if (args.false_positive, args.false_negative, args.delay) != (None, None, None):
+        _check_rates(args, scenario)
         scenario = scenario.with_noise(
             false_positive=args.false_positive,
             false_negative=args.false_negative,
@@ -438,16 +440,55 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     return status
 
 
+def _check_rates(args: argparse.Namespace, scenario: Any) -> None:
+    """Every sensor's rates, after --false-positive/--false-negative, sum below 1.
+
+    The defaults those options replace and the per-sensor overrides they keep come from the
+    scenario; an error names each rate by its option or by its file and key.
+    """
+    noise = scenario.noise
+    given = {"false_positive": args.false_positive, "false_negative": args.false_negative}
+    # The [sensors] defaults, then each sensor's overrides of rates (tables have no rates).
+    tables = [(("sensors",), None, None)] + [
+        (("sensors", "overrides", name), fp, fn)
+        for name, fp, fn, _, rows in noise.overrides
+        if rows is None
+    ]
+    for key, own_fp, own_fn in tables:
+        options: list[str] = []
+        rates: list[float] = []
+        parts: list[str] = []
+        for what, own in (("false_positive", own_fp), ("false_negative", own_fn)):
+            if own is None and given[what] is not None:
+                option = "--" + what.replace("_", "-")
+                options.append(option)
+                rates.append(given[what])
+                parts.append(str(given[what]))
+                continue
+            value = own if own is not None else getattr(noise, what)
+            rates.append(value)
+            owner = key if own is not None else ("sensors",)
+            place = f"{scenario.source}: " if scenario.source else ""
+            parts.append(f"{value} ({place}{key_path((*owner, what))})")
+        if options and sum(rates) >= 1:
+            raise _UsageError(
+                f"argument {'/'.join(options)}: {' + '.join(parts)} = {sum(rates)} must be "
+                "below 1 (at 1 the answer says nothing, above it inverts the truth)"
+            )
+
+
 def _cmd_wumpus(args: argparse.Namespace) -> int:
     from .gridworld import Scenario
 
-    return _cmd_experiment(args, Scenario.default(args.size))
+    with together():  # the plot and the animation, both or neither
+        return _cmd_experiment(args, Scenario.default(args.size))
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .gridworld import Scenario
 
-    return _cmd_experiment(args, Scenario.load(args.scenario))
+    with together():  # the plot and the animation, both or neither
+        return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
 def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
@@ -640,8 +681,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
                 f"(at most {DOT_MAX_NODES:,}); nothing written"
             )
         texts.append((args.dot, m.to_dot()))
-    for path, text in texts:
-        write_text(path, text)
+    with together():  # every file or none
+        for path, text in texts:
+            write_text(path, text)
     if args.json:
         _print_json(
             {
@@ -1179,12 +1221,36 @@ def _input_of(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _budget_hint(e: BudgetError, args: argparse.Namespace) -> str:
+    """The options that raise the budget ``e`` is about (the core names the budget only).
+
+    ``--max-states`` when the user set it and the product's states are over it,
+    ``--max-memory`` for a memory budget; nothing for the fixed limits (grid cells, sweep
+    points, file sizes, 32-bit ids), which no option raises.
+    """
+    msg = str(e)
+    options = []
+    if getattr(args, "max_states", None) is not None and "number of product states" in msg:
+        options.append("--max-states")
+    if hasattr(args, "max_memory") and "memory budget" in msg:
+        options.append("--max-memory")
+    return f" (set with {', '.join(options)})" if options else ""
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sensynth`` console script; returns the exit status."""
+    from ._environment import check_environment
+
+    try:
+        # Importing the package left this check to the command (see sensynth._environment).
+        check_environment()
+    except SensynthError as e:
+        print(f"sensynth: error: {_one_line(str(e))}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -1196,11 +1262,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog = f"sensynth {args.command}"
         print(f"{prog}: error: {e} (see `{prog} --help`)", file=sys.stderr)
     except BudgetError as e:
-        # The core names the budget, not the option that set it.
-        print(
-            f"sensynth: error: {_one_line(str(e))} (set with --max-states, --max-memory)",
-            file=sys.stderr,
-        )
+        print(f"sensynth: error: {_one_line(str(e))}{_budget_hint(e, args)}", file=sys.stderr)
     except SensynthError as e:
         print(f"sensynth: error: {_one_line(str(e))}", file=sys.stderr)
     except UnicodeDecodeError as e:
