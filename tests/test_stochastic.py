@@ -213,3 +213,96 @@ def test_random_states_move_by_their_probabilities_in_simulation():
     assert 0.87 < share < 0.93
     again = ss.simulate(game, sol, steps=4000, seed=3)
     assert np.array_equal(np.asarray(again.state), states)
+
+
+def random_arena(seed: int) -> ss.Arena:
+    """A random arena with system, adversarial and random states and non-uniform
+    probabilities (every state moves; random states use the environment's names)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 30))
+    owner = rng.integers(1, 4, size=n)
+    src, act, dst, prob = [], [], [], []
+    for q in range(n):
+        k = int(rng.integers(1, 4))
+        names = SYS if owner[q] == 1 else ENV
+        w = rng.uniform(0.1, 1.0, k)
+        for j in range(k):
+            src.append(q)
+            act.append(names[j])
+            dst.append(int(rng.integers(0, n)))
+            prob.append(w[j] / w.sum() if owner[q] == 3 else math.nan)
+    return ss.Arena.from_arrays(
+        owner=owner, src=src, action=np.array(act, dtype=object), dst=dst,
+        sys_actions=SYS, env_actions=ENV, initial=[0], props=["p", "q"],
+        labels=rng.random((n, 2)) < 0.4, prob=prob,
+    )
+
+
+@pytest.mark.parametrize("mode", ["explicit", "implicit"])
+@pytest.mark.parametrize("seed", range(12))
+def test_a_product_carries_its_arenas_probabilities(monkeypatch, mode, seed):
+    monkeypatch.setenv("SENSYNTH_PRODUCT", mode)
+    arena = random_arena(seed)
+    game = ss.product(arena, "GF p & G(q -> F !q)")
+    # A product row keeps its arena row's order: edge k of (s, h) is edge k of s.
+    a_off = arena.core.edges()[0]  # sources, CSR order
+    starts = np.searchsorted(a_off, np.arange(arena.num_states))
+    s = game.arena_state
+    for q in range(game.num_states):
+        lo, hi = game.offsets[q], game.offsets[q + 1]
+        if hi > lo:
+            first = starts[s[q]]
+            assert np.array_equal(game.prob[lo:hi], arena.prob[first : first + hi - lo])
+    assert np.array_equal(game.owner, arena.owner[s])
+    sol = ss.solve(game)
+    assert sol.certify() is None
+
+
+def test_explicit_and_implicit_products_solve_alike(monkeypatch):
+    for seed in range(20):
+        arena = random_arena(100 + seed)
+        out = []
+        for mode in ("explicit", "implicit"):
+            monkeypatch.setenv("SENSYNTH_PRODUCT", mode)
+            sol = ss.solve(ss.product(arena, "GF p & GF q"))
+            out.append((sol.win, sol.rank, sol.strategy))
+        for a, b in zip(*out):
+            assert np.array_equal(a, b)
+
+
+def test_from_successors_takes_random_states():
+    # A robot at 0 tries to reach 2 through a coin (state 1).
+    succ = {0: [("go", 1)], 1: [("heads", 2), ("tails", 0)], 2: [("stay", 0)]}
+    arena = ss.Arena.from_successors(
+        [0], lambda s: succ[s], owner=lambda s: 3 if s == 1 else 1,
+        labels=lambda s: ["goal"] if s == 2 else [],
+    )
+    assert arena.has_random and arena.owner.tolist() == [1, 3, 1]
+    game = ss.product(arena, "GF goal")
+    assert ss.solve(game).initial_winning
+    assert not ss.solve(game.adversarial()).initial_winning
+
+
+def test_large_random_games_solve_alike_on_any_number_of_threads():
+    # Past the attractor's parallel frontier (2^14) and the initial-word split (2^16).
+    rng = np.random.default_rng(5)
+    n, deg = 200_000, 3
+    owner = rng.integers(1, 4, size=n).astype(np.uint8)
+    src = np.repeat(np.arange(n, dtype=np.uint32), deg)
+    act = np.tile(np.arange(deg, dtype=np.uint32), n)
+    dst = rng.integers(0, n, size=n * deg).astype(np.uint32)
+    game = ss.Game.explicit(
+        owner=owner, accepting=rng.random(n) < 0.05, src=src, action=act, dst=dst,
+        sys_actions=SYS, env_actions=ENV, initial=[0],
+    )
+    try:
+        out = []
+        for t in (1, 2):
+            ss.set_threads(t)
+            sol = ss.solve(game)
+            out.append((sol.win, sol.rank, sol.strategy, sol.allowed))
+    finally:
+        ss.set_threads(None)
+    for a, b in zip(*out):
+        assert np.array_equal(a, b)
+    assert 0 < out[0][0].sum() < n
