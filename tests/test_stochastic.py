@@ -287,12 +287,13 @@ def test_large_random_games_solve_alike_on_any_number_of_threads():
     # Past the attractor's parallel frontier (2^14) and the initial-word split (2^16).
     rng = np.random.default_rng(5)
     n, deg = 200_000, 3
-    owner = rng.integers(1, 4, size=n).astype(np.uint8)
+    owner = rng.choice(np.array([1, 2, 3], dtype=np.uint8), size=n, p=[0.8, 0.1, 0.1])
     src = np.repeat(np.arange(n, dtype=np.uint32), deg)
     act = np.tile(np.arange(deg, dtype=np.uint32), n)
     dst = rng.integers(0, n, size=n * deg).astype(np.uint32)
     game = ss.Game.explicit(
-        owner=owner, accepting=rng.random(n) < 0.05, src=src, action=act, dst=dst,
+        owner=owner, accepting=rng.random(n) < 0.05, doomed=rng.random(n) < 0.01,
+        src=src, action=act, dst=dst,
         sys_actions=SYS, env_actions=ENV, initial=[0],
     )
     try:
