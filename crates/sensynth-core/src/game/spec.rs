@@ -586,6 +586,7 @@ impl ModelSpec {
     }
 
     fn parts(&self) -> Result<Parts> {
+        let mut phases = crate::timing::Phases::start("model");
         self.check_names()?;
         check_unique("system action", self.sys_actions.iter().map(|s| s.as_str()))?;
         check_unique(
@@ -599,7 +600,9 @@ impl ModelSpec {
         let owner = self.owners(n)?;
         let obs = self.observations(&owner, &masks)?;
         let sensors = self.build_sensors(n, &masks)?;
+        phases.done("owners, observations, sensors");
         let graph = self.turn_graph(owner, obs)?;
+        phases.done("transitions");
         let state_names = self.names(n)?;
         let mut named = named;
         let predicates = Predicates(named.split_off(num_props));
@@ -643,7 +646,9 @@ impl ModelSpec {
             .map(|d| masks.resolve(d, "doomed"))
             .transpose()?
             .unwrap_or_else(|| StateSet::new(n));
+        let mut phases = crate::timing::Phases::start("model");
         let mut g = super::Game::new(p.graph, acc, p.sensors)?.with_doomed(doomed)?;
+        phases.done("game and reverse index");
         g.predicates = Predicates(preds);
         g.state_names = p.state_names;
         Ok(g)
