@@ -321,9 +321,10 @@ def test_json_schema_shapes(wumpus):
     game, sol = wumpus
     doc = ss.export_controller(game, sol).document()
     assert set(doc) == {
-        "format", "version", "mode", "fingerprint", "num_states", "sensors", "actions",
-        "observations", "initial", "skipped_initial", "nodes",
+        "format", "version", "mode", "semantics", "fingerprint", "num_states", "sensors",
+        "actions", "observations", "initial", "skipped_initial", "nodes",
     }  # fmt: skip
+    assert doc["semantics"] == "sure"
     shapes = set()
     for i, n in enumerate(doc["nodes"]):
         assert n["id"] == i

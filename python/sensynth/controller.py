@@ -15,6 +15,13 @@ be written as JSON (:meth:`ControllerMachine.to_json`, schema in docs/controller
 standalone Python module that needs neither sensynth nor numpy
 (:meth:`ControllerMachine.to_python`) and, when small, as Graphviz DOT
 (:meth:`ControllerMachine.to_dot`).
+
+A machine carries its **semantics** (:attr:`ControllerMachine.semantics`, the JSON's
+``"semantics"``, the module's ``SEMANTICS``): ``"sure"`` when the game has no random states
+(the controller wins against every environment), ``"almost-sure"`` when it has (Win₁ is the
+almost-sure region: the controller wins with probability 1 provided nature moves by the
+model's probabilities, its beliefs then keep every successor of positive probability). A
+random-turn node (``"turn": "random"``) is read like an environment-turn node.
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ from .errors import BudgetError
 from .game import Game
 from .output import write_text
 from .planner import DEFAULT_SENSING_BUDGET
-from .solve import Solution, solve
+from .solve import ALMOST_SURE, Solution, solve
 
 DEFAULT_MAX_NODES: int = _core.DEFAULT_MAX_NODES
 #: Largest machine :meth:`ControllerMachine.to_dot` draws.
@@ -97,6 +104,11 @@ class ControllerMachine:
         return self.core.mode
 
     @property
+    def semantics(self) -> str:
+        """``"sure"``, or ``"almost-sure"`` on a game with random states (see the module)."""
+        return ALMOST_SURE if self.game.has_random else "sure"
+
+    @property
     def num_nodes(self) -> int:
         """Number of nodes (beliefs)."""
         return int(self.core.num_nodes)
@@ -111,7 +123,11 @@ class ControllerMachine:
         return json.loads(self._json())
 
     def _json(self) -> str:
-        return self.core.to_json()
+        # The core writes the machine; the semantics goes in after "mode" (the document's
+        # keys come in a fixed order, "fingerprint" after "mode").
+        text = self.core.to_json()
+        cut = text.index(',"fingerprint":')
+        return f'{text[:cut]},"semantics":{json.dumps(self.semantics)}{text[cut:]}'
 
     def _document(self) -> dict[str, Any]:
         if self._doc is None:
@@ -224,7 +240,7 @@ _MODULE_DOC = '''"""Controller exported by sensynth {version}: mode {mode}, {nod
 
 The composite controller (progress strategy plus active sensing) of a game of {states:,}
 states (fingerprint {fingerprint}) as a finite-state machine over the {nodes:,} beliefs it
-can reach, with {edges:,} edges.
+can reach, with {edges:,} edges. {semantics_doc}
 Standalone: the Python standard library only. Observations are the game's observation ids.
 
     c = Controller(seed=0)
@@ -387,6 +403,14 @@ class Controller:
 '''
 
 
+_SEMANTICS_DOC = {
+    "sure": "Semantics sure: the task is met against every\nenvironment behaviour.",
+    "almost-sure": "Semantics almost-sure: the game has random\nstates, and the task is met "
+    "with probability 1 provided they move by the\nmodel's probabilities (env_moved() "
+    "takes their observations too).",
+}
+
+
 def _py_output(out: Mapping[str, Any] | None) -> Any:
     if out is None:
         return None
@@ -420,9 +444,13 @@ def _python_module(doc: dict[str, Any]) -> str:
             edges=sum(len(n["edges"]) for n in nodes),
             states=doc["num_states"],
             fingerprint=doc["fingerprint"],
+            semantics_doc=_SEMANTICS_DOC[doc["semantics"]],
         ),
         "\nimport operator\nimport random\n\n",
         f"FORMAT = {doc['format']!r}\nVERSION = {doc['version']!r}\nMODE = {doc['mode']!r}\n",
+        '#: What the controller guarantees: "sure" (against every environment) or\n'
+        '#: "almost-sure" (with probability 1, nature moving by the model\'s probabilities).\n',
+        f"SEMANTICS = {doc['semantics']!r}\n",
         f"FINGERPRINT = {doc['fingerprint']!r}\n",
         f"SENSORS = {tuple(doc['sensors'])!r}\nACTIONS = {tuple(doc['actions'])!r}\n",
         f"OBSERVATIONS = {tuple(doc['observations'])!r}\n",
@@ -483,6 +511,7 @@ def _dot_input(e: Mapping[str, Any]) -> str:
 def _dot(doc: dict[str, Any]) -> str:
     lines = [
         "digraph controller {",
+        f"  // mode {doc['mode']}, {doc['semantics']} winning",
         "  rankdir=LR;",
         '  node [shape=box, fontname="Helvetica"];',
         '  edge [fontname="Helvetica"];',

@@ -3,6 +3,8 @@
 ``solve(game)`` returns Win₁, the canonical rank layers W₀…W_m of the final attractor, a
 memoryless sure-winning strategy WS consistent with the ranks and allow(q) (the actions whose
 successor is in Win₁). See ``crates/sensynth-core/src/solve/buchi.rs`` for the algorithm.
+On a game with random states (a 2½-player game) Win₁ is the almost-sure winning region
+(:attr:`Solution.semantics` says which question was answered).
 """
 
 from __future__ import annotations
@@ -14,6 +16,11 @@ import numpy as np
 
 from . import _core
 from .game import Game, Player
+
+#: :attr:`Solution.semantics` of a game without random states: Win₁ is sure winning.
+SURE = "sure"
+#: :attr:`Solution.semantics` of a game with random states: Win₁ is almost-sure winning.
+ALMOST_SURE = "almost-sure"
 
 
 class Solution:
@@ -51,6 +58,15 @@ class Solution:
     def num_layers(self) -> int:
         """Number of rank layers m + 1."""
         return int(self.core.num_layers)
+
+    @property
+    def semantics(self) -> str:
+        """The question Win₁ answers: ``"sure"``, or ``"almost-sure"`` with random states.
+
+        Almost sure: the task holds with probability 1 against every environment, nature
+        moving by its probabilities (:attr:`Game.has_random`).
+        """
+        return ALMOST_SURE if self.game.has_random else SURE
 
     @property
     def initial_winning(self) -> bool:
@@ -137,4 +153,4 @@ def solve(game: Game) -> Solution:
     return Solution(game, _core.solve_buchi(game.core))
 
 
-__all__ = ["Solution", "solve"]
+__all__ = ["ALMOST_SURE", "SURE", "Solution", "solve"]
