@@ -280,6 +280,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 "build_s": t1 - t0,
                 "solve_s": t2 - t1,
                 "initial_winning": sol.initial_winning,
+                "semantics": sol.semantics,
                 "win": [int(q) for q in sol.win.nonzero()[0]],
                 "rank": sol.rank.tolist(),
                 "strategy": sol.strategy_names(),
@@ -297,6 +298,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     t.add_row("winning states", _fmt(int(sol.win.sum())))
     t.add_row("rank layers", _fmt(sol.num_layers))
     t.add_row("initial states winning", _fmt(sol.initial_winning))
+    t.add_row("Win₁", f"{sol.semantics} winning")
     t.add_row("build (s)", _fmt(t1 - t0))
     t.add_row("solve (s)", _fmt(t2 - t1))
     con.print(t)
@@ -305,7 +307,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         for q in range(game.num_states):
             st.add_row(
                 game.state_name(q),
-                "sys" if game.owner[q] == 1 else "env",
+                {1: "sys", 2: "env", 3: "random"}[int(game.owner[q])],
                 "*" if game.accepting[q] else "",
                 str(int(sol.rank[q])),
                 sol.strategy_name(q) or "",
@@ -354,7 +356,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         env=args.env,
         risk=args.risk,
         reading_budget=args.reading_budget,
-    )
+    ).with_wumpus_moves(args.wumpus_moves)
     if (args.false_positive, args.false_negative, args.delay) != (None, None, None):
         scenario = scenario.with_noise(
             false_positive=args.false_positive,
@@ -400,7 +402,10 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
 
     con = _console()
     paper = experiment.paper_applies(scenario)
-    run_info = f"mode {scenario.mode}, env {scenario.env}, seed {scenario.seed}"
+    run_info = (
+        f"mode {scenario.mode}, env {scenario.env}, seed {scenario.seed}, "
+        f"{scenario.world.moves} Wumpus moves: {fig['semantics']} winning"
+    )
     _say(con, f"{scenario.name}: {scenario.task}  ({run_info})")
     t = Table()
     t.add_column("figure")
@@ -571,11 +576,16 @@ def _cmd_sensors(args: argparse.Namespace) -> int:
 
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
+        if args.json:
+            cells, _ = _losing_initial(game, sol, scenario)
+            doc = {"initial_winning": False, "semantics": sol.semantics, "losing_initial": cells}
+            _print_json(doc)
+            return EXIT_NOT_WINNABLE
         return _not_winnable(args, game, sol, scenario, "nothing to design sensors for")
     phase = _phase_factory(not args.json)
     with _phase(phase, "designing a sensor set (verifying candidates)"):
         d = design_sensors(game, sol, mode=args.mode, max_configurations=args.max_configurations)
-    fig: dict[str, Any] = {"initial_winning": True} | d.figures()
+    fig: dict[str, Any] = {"initial_winning": True, "semantics": sol.semantics} | d.figures()
     if d.full_set_ok:
         fig["simulation"] = compare_sensor_sets(
             game,
@@ -647,6 +657,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
             {
                 "initial_winning": True,
                 "mode": m.mode,
+                "semantics": m.semantics,
                 "nodes": m.num_nodes,
                 "edges": m.num_edges,
                 "dead_ends": sum(n.dead_end for n in m.nodes),
@@ -657,8 +668,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     con = _console()
     _say(
         con,
-        f"controller of {args.model} (mode {m.mode}): {m.num_nodes:,} nodes (beliefs), "
-        f"{m.num_edges:,} edges",
+        f"controller of {args.model} (mode {m.mode}, {m.semantics} winning): "
+        f"{m.num_nodes:,} nodes (beliefs), {m.num_edges:,} edges",
     )
     for path, text in texts:
         _say(con, f"  written to {path} ({len(text.encode()):,} bytes)")
@@ -879,6 +890,17 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
         "--env",
         choices=["uniform", "adversarial"],
         help=_help("the Wumpus's policy", default("env", "uniform")),
+    )
+    p.add_argument(
+        "--wumpus-moves",
+        choices=["adversarial", "random"],
+        help=_help(
+            "how every Wumpus moves: chosen by the environment (sure winning) or uniformly at "
+            "random (almost-sure winning); --env then drives only adversarial Wumpuses",
+            "each Wumpus's moves in the scenario, else adversarial"
+            if scenario_file
+            else "adversarial",
+        ),
     )
     p.add_argument(
         "--risk",

@@ -7,6 +7,13 @@ Model:
 - **States**: ``(turn, robot cell, Wumpus cells)``; the robot (system) and the Wumpuses
   (environment) move in turn, never concurrently. With several Wumpuses they move together in
   the environment's turn.
+- **Wumpus moves**: each Wumpus is ``"adversarial"`` (the default: the environment chooses
+  its move, and Win₁ is the sure-winning region) or ``"random"`` (it moves uniformly over its
+  enabled moves: a 2½-player game, and Win₁ is the almost-sure region). With every Wumpus
+  random the environment's turn is random (``Arena.from_components(..., env_random=True)``).
+  A mix takes a third turn: the environment moves the adversarial Wumpuses (turn 1), then
+  nature moves the random ones (turn 2), then the robot (turn 0); the joint moves are then
+  named with ``-`` for the Wumpuses that do not move in that turn (``N|-``, ``-|E``).
 - **Actions**: the robot moves to one of the 8 neighbouring cells (``N, NE, E, SE, S, SW, W,
   NW``) if it stays on the grid and off obstacles; each Wumpus moves ``N/S/E/W`` (optionally
   ``stay``) inside its own region. A joint Wumpus move is named ``N|E`` (one part a Wumpus).
@@ -19,7 +26,8 @@ Model:
 - **Task** (default): ``GF(r1 & F(r2 & F r3)) & G !crash``.
 
 The arena's state id is ``turn * R * K + r * K + w`` where ``r`` indexes the R free cells and
-``w`` the K joint Wumpus configurations (mixed radix over each Wumpus's region cells).
+``w`` the K joint Wumpus configurations (mixed radix over each Wumpus's region cells); there
+are 2 turns, 3 with adversarial and random Wumpuses mixed.
 
 Validation has one owner, :func:`find_problem`: the constructor raises what it finds, and the
 scenario loader calls it first to name the file's key. Sizes are checked from the declared
@@ -39,6 +47,7 @@ import numpy as np
 
 from ..errors import BudgetError, ModelError, SensynthError
 from ..game import Arena, SensorBank
+from ..schema import suggest
 
 Cell = tuple[int, int]
 
@@ -61,6 +70,11 @@ ROBOT_MOVES: dict[str, Cell] = {
     "NW": (-1, 1),
 }
 WUMPUS_MOVES: dict[str, Cell] = {"N": (0, 1), "E": (1, 0), "S": (0, -1), "W": (-1, 0)}
+#: How a Wumpus moves: chosen by the environment (an adversary) or at random (uniformly).
+ADVERSARIAL, RANDOM = "adversarial", "random"
+MOVE_KINDS: tuple[str, ...] = (ADVERSARIAL, RANDOM)
+#: The part of a joint move's name for a Wumpus that does not move in that turn (a mix).
+STILL = "-"
 
 
 def format_bytes(n: int | float) -> str:
@@ -101,13 +115,15 @@ def size_problem(
     num_obstacles: int,
     region_sizes: Sequence[int],
     can_stay: bool = False,
+    turns: int = 2,
 ) -> Problem | None:
     """The first size over a budget, from declared sizes alone (nothing is enumerated).
 
     Checks, in order: grid cells ``W·H`` against :data:`MAX_GRID_CELLS`, the Wumpus count
-    against :data:`MAX_WUMPUSES`, and the arena states ``2·R·K`` against :data:`MAX_STATES`,
-    with ``R = W·H - num_obstacles`` and ``K`` the product of ``region_sizes``. Callers that
-    only know bounds pass lower bounds, so that nothing valid is rejected.
+    against :data:`MAX_WUMPUSES`, and the arena states ``turns·R·K`` against
+    :data:`MAX_STATES`, with ``R = W·H - num_obstacles`` and ``K`` the product of
+    ``region_sizes`` (``turns`` is 2, or 3 with adversarial and random Wumpuses mixed).
+    Callers that only know bounds pass lower bounds, so that nothing valid is rejected.
     """
     cells = width * height
     if cells > MAX_GRID_CELLS:
@@ -128,12 +144,12 @@ def size_problem(
         )
     configs = math.prod(max(n, 0) for n in region_sizes)
     free = max(cells - num_obstacles, 0)
-    states = 2 * free * configs
+    states = turns * free * configs
     if states > MAX_STATES:
         per = " × ".join(f"{n:,}" for n in region_sizes)
         return Problem(
             ("wumpuses",),
-            f"the arena would have 2 turns × {free:,} free cells × {configs:,} Wumpus "
+            f"the arena would have {turns} turns × {free:,} free cells × {configs:,} Wumpus "
             f"configurations ({per} cells) = {states:,} states, over the {MAX_STATES:,} that "
             "32-bit state ids allow",
             is_budget=True,
@@ -212,6 +228,22 @@ def find_problem(
                 return Problem(
                     ("wumpuses", i, "start"), f"Wumpus {i} start {c} is outside its region"
                 )
+        if w.moves not in MOVE_KINDS:
+            return Problem(
+                ("wumpuses", i, "moves"),
+                f"Wumpus {i} moves {w.moves!r} is not a way to move"
+                + suggest(str(w.moves), MOVE_KINDS),
+            )
+        if w.moves == RANDOM and not wumpus_can_stay:
+            # Nature must always have a move (a random state without one is no model).
+            for x, y in w.region:
+                if not any((x + dx, y + dy) in region for dx, dy in WUMPUS_MOVES.values()):
+                    return Problem(
+                        ("wumpuses", i, "moves"),
+                        f"Wumpus {i} moves at random but has no move from its region cell "
+                        f"{(x, y)} (no neighbouring cell of its region): give it one, or let "
+                        "the Wumpuses stay (can_stay = true)",
+                    )
     if sensor_cells is not None:
         c = _outside(sensor_cells, width, height)
         if c is not None:
@@ -230,15 +262,31 @@ def find_problem(
         num_obstacles=len(obst),
         region_sizes=[len(set(w.region)) for w in wumpuses],
         can_stay=wumpus_can_stay,
+        turns=turns_of([w.moves for w in wumpuses]),
     )
+
+
+def turns_of(moves: Sequence[str]) -> int:
+    """Turns of the arena of Wumpuses moving so: 3 for a mix of adversarial and random, else 2."""
+    return 3 if len(set(moves)) > 1 else 2
 
 
 @dataclass(frozen=True)
 class Wumpus:
-    """A Wumpus: the cells it may roam and where it may start (None: anywhere in its region)."""
+    """A Wumpus: its region, where it may start (None: anywhere in it) and how it moves.
+
+    ``moves`` is ``"adversarial"`` (the environment chooses each move) or ``"random"``
+    (uniform over its enabled moves).
+    """
 
     region: tuple[Cell, ...]
     start: tuple[Cell, ...] | None = None
+    moves: str = ADVERSARIAL
+
+    def __repr__(self) -> str:
+        # The default leaves the repr of every adversarial Wumpus as it was (fingerprints).
+        extra = "" if self.moves == ADVERSARIAL else f", moves={self.moves!r}"
+        return f"Wumpus(region={self.region!r}, start={self.start!r}{extra})"
 
 
 @dataclass(frozen=True)
@@ -328,9 +376,25 @@ class Gridworld:
         return out
 
     @property
+    def moves(self) -> str:
+        """How the Wumpuses move: ``"adversarial"``, ``"random"`` (all alike) or ``"mixed"``."""
+        kinds = {w.moves for w in self.wumpuses}
+        return kinds.pop() if len(kinds) == 1 else "mixed"
+
+    @property
+    def has_random(self) -> bool:
+        """Does some Wumpus move at random (the arena then has random states)?"""
+        return any(w.moves == RANDOM for w in self.wumpuses)
+
+    @property
+    def turns(self) -> int:
+        """Turns of the arena: 2 (robot, Wumpuses), or 3 for a mix (robot, adversarial, random)."""
+        return turns_of([w.moves for w in self.wumpuses])
+
+    @property
     def num_states(self) -> int:
-        """Number of arena states, 2·R·K."""
-        return 2 * self.num_free * self.num_configs
+        """Number of arena states, turns·R·K (2·R·K unless the Wumpuses' moves are mixed)."""
+        return self.turns * self.num_free * self.num_configs
 
     def state_id(self, turn: int, robot: Cell, wumpus: Sequence[Cell]) -> int:
         """Arena state id of (turn 0 robot / 1 Wumpus, robot cell, Wumpus cells)."""
@@ -363,15 +427,42 @@ class Gridworld:
 
     # -- the arena ------------------------------------------------------------------------
 
-    def env_action_names(self) -> list[str]:
-        """Joint Wumpus move names."""
-        moves = list(WUMPUS_MOVES) + (["stay"] if self.wumpus_can_stay else [])
-        return ["|".join(c) for c in itertools.product(moves, repeat=len(self.wumpuses))]
+    def _move_deltas(self) -> list[Cell]:
+        return list(WUMPUS_MOVES.values()) + ([(0, 0)] if self.wumpus_can_stay else [])
 
-    def _wumpus_step(self) -> np.ndarray:
-        """(K, A_env): the joint configuration after each joint move, -1 where not enabled."""
-        deltas = list(WUMPUS_MOVES.values()) + ([(0, 0)] if self.wumpus_can_stay else [])
+    def _movers(self) -> tuple[list[int], list[int]]:
+        """(adversarial, random) Wumpus indices."""
+        adv = [i for i, w in enumerate(self.wumpuses) if w.moves != RANDOM]
+        return adv, [i for i, w in enumerate(self.wumpuses) if w.moves == RANDOM]
+
+    def env_action_names(self) -> list[str]:
+        """Joint Wumpus move names (the environment's namespace, which nature shares).
+
+        One part per Wumpus (``N|E``); for a mix, the adversarial turn's moves first, then
+        the random turn's, with :data:`STILL` for the Wumpuses that do not move in the turn.
+        """
+        moves = list(WUMPUS_MOVES) + (["stay"] if self.wumpus_can_stay else [])
         k = len(self.wumpuses)
+        if self.moves != "mixed":
+            return ["|".join(c) for c in itertools.product(moves, repeat=k)]
+        names = []
+        for group in self._movers():
+            for combo in itertools.product(moves, repeat=len(group)):
+                parts = [STILL] * k
+                for i, m in zip(group, combo, strict=True):
+                    parts[i] = m
+                names.append("|".join(parts))
+        return names
+
+    def _wumpus_step(self, movers: Sequence[int] | None = None) -> np.ndarray:
+        """(K, moves^m): the joint configuration after each joint move of the ``movers``.
+
+        ``movers`` are the Wumpuses that move (default: all), the others keep their cells;
+        -1 where a move is not enabled.
+        """
+        deltas = self._move_deltas()
+        k = len(self.wumpuses)
+        movers = list(range(k)) if movers is None else list(movers)
         nm = len(deltas)
         per: list[np.ndarray] = []  # per Wumpus: (n_i, nm) next local index or -1
         for cells in self._wumpus_cells:
@@ -383,10 +474,12 @@ class Gridworld:
             per.append(t)
         w = np.arange(self.num_configs)
         local = [(w // self._radix[i]) % len(self._wumpus_cells[i]) for i in range(k)]
-        out = np.zeros((self.num_configs, nm**k), dtype=np.int64)
-        valid = np.ones((self.num_configs, nm**k), dtype=bool)
-        for a, combo in enumerate(itertools.product(range(nm), repeat=k)):
-            for i, m in enumerate(combo):
+        fixed = sum((local[i] * self._radix[i] for i in range(k) if i not in movers), 0 * w)
+        out = np.zeros((self.num_configs, nm ** len(movers)), dtype=np.int64)
+        out += fixed[:, None]
+        valid = np.ones((self.num_configs, nm ** len(movers)), dtype=bool)
+        for a, combo in enumerate(itertools.product(range(nm), repeat=len(movers))):
+            for i, m in zip(movers, combo, strict=True):
                 nxt = per[i][local[i], m]
                 valid[:, a] &= nxt >= 0
                 out[:, a] += np.maximum(nxt, 0) * self._radix[i]
@@ -403,10 +496,17 @@ class Gridworld:
         """
         R, K, k = self.num_free, self.num_configs, len(self.wumpuses)
         nm = len(WUMPUS_MOVES) + (1 if self.wumpus_can_stay else 0)
-        moves = len(ROBOT_MOVES) + nm**k
-        n = 2 * R * K
-        arena = n * (30 + 8 * moves // 2 + len(self.regions) + 1)
-        step = 9 * K * nm**k
+        if self.moves == "mixed":
+            # Explicit edge arrays (numpy, then the core's): about 64 bytes per edge.
+            adv, rnd = self._movers()
+            per_rk = len(ROBOT_MOVES) + nm ** len(adv) + nm ** len(rnd)
+            arena = 3 * R * K * (30 + len(self.regions) + 1) + 64 * R * K * per_rk
+            step = 9 * K * (nm ** len(adv) + nm ** len(rnd))
+        else:
+            moves = len(ROBOT_MOVES) + nm**k
+            n = 2 * R * K
+            arena = n * (30 + 8 * moves // 2 + len(self.regions) + 1)
+            step = 9 * K * nm**k
         s = len(self.sensor_cells) if self.sensor_cells is not None else self.width * self.height
         sensors = 40 * s * K * k + (40 * s * R if self.sensing_radius is not None else 0)
         return arena + step + sensors
@@ -420,17 +520,17 @@ class Gridworld:
         """
         from ..game import default_memory_budget
 
-        R, K = self.num_free, self.num_configs
+        R, K, T = self.num_free, self.num_configs, self.turns
         budget = max_memory if max_memory is not None else default_memory_budget()
         need = self.estimated_arena_bytes()
         if budget is not None and need > budget:
             raise BudgetError(
-                f"gridworld: the arena (2 turns × {R:,} free cells × {K:,} Wumpus configurations "
-                f"= {2 * R * K:,} states) needs about {format_bytes(need)}, over the memory "
-                f"budget of {format_bytes(budget)}"
+                f"gridworld: the arena ({T} turns × {R:,} free cells × {K:,} Wumpus "
+                f"configurations = {T * R * K:,} states) needs about {format_bytes(need)}, over "
+                f"the memory budget of {format_bytes(budget)}"
             )
         fc = self.free_cells
-        n = 2 * R * K
+        n = T * R * K
         u32 = np.uint32
         # Robot moves: (R, 8) target free-cell index or -1; Wumpus moves: (K, A_env).
         tx = fc[:, 0:1] + np.array([d[0] for d in ROBOT_MOVES.values()])[None, :]
@@ -438,10 +538,9 @@ class Gridworld:
         inside = (tx >= 0) & (tx < self.width) & (ty >= 0) & (ty < self.height)
         tgt = np.full(tx.shape, -1, dtype=np.int64)
         tgt[inside] = self._cell_index[tx[inside], ty[inside]]
-        step = self._wumpus_step()
-        # Per (robot cell, configuration) facts, then tiled over the two turns.
+        # Per (robot cell, configuration) facts, then tiled over the turns.
         props = sorted(self.regions) + ["crash"]
-        labels = np.zeros((2, R, K, len(props)), dtype=bool)
+        labels = np.zeros((T, R, K, len(props)), dtype=bool)
         for j, name in enumerate(sorted(self.regions)):
             in_region = np.zeros((self.width, self.height), dtype=bool)
             cells = np.array(self.regions[name]).reshape(-1, 2)
@@ -454,23 +553,71 @@ class Gridworld:
             crash_rw[wr, np.arange(K)] = True
         labels[:, :, :, -1] = crash_rw[None, :, :]
         # Observation (turn, robot cell), robot cell and configuration of every state.
+        # Observation (turn, robot cell): a class never mixes owners, one owner per turn.
         obs = np.empty(n, dtype=u32)
-        obs.reshape(2 * R, K)[:] = np.arange(2 * R, dtype=u32)[:, None]
+        obs.reshape(T * R, K)[:] = np.arange(T * R, dtype=u32)[:, None]
         r_of = np.empty(n, dtype=u32)
-        r_of.reshape(2, R, K)[:] = np.arange(R, dtype=u32)[None, :, None]
+        r_of.reshape(T, R, K)[:] = np.arange(R, dtype=u32)[None, :, None]
         w_of = np.empty(n, dtype=u32)
-        w_of.reshape(2 * R, K)[:] = np.arange(K, dtype=u32)[None, :]
-        return Arena.from_components(
-            sys_next=tgt,
-            env_next=step,
+        w_of.reshape(T * R, K)[:] = np.arange(K, dtype=u32)[None, :]
+        labels2 = labels.reshape(n, len(props))
+        sensors = self.sensor_bank(r_of, w_of)
+        if self.moves != "mixed":
+            return Arena.from_components(
+                sys_next=tgt,
+                env_next=self._wumpus_step(),
+                sys_actions=list(ROBOT_MOVES),
+                env_actions=self.env_action_names(),
+                initial=self.initial_states(),
+                props=props,
+                labels=labels2,
+                obs=obs,
+                sensors=sensors,
+                env_random=self.moves == RANDOM,
+            )
+        owner, src, action, dst = self._mixed_edges(tgt)
+        return Arena.from_arrays(
+            owner=owner,
+            src=src,
+            action=action,
+            dst=dst,
             sys_actions=list(ROBOT_MOVES),
             env_actions=self.env_action_names(),
             initial=self.initial_states(),
             props=props,
-            labels=labels.reshape(n, len(props)),
+            labels=labels2,
             obs=obs,
-            sensors=self.sensor_bank(r_of, w_of),
+            sensors=sensors,
         )
+
+    def _mixed_edges(self, tgt: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(owner, src, action, dst) of the three-turn arena of a mix (numpy, no loop per state).
+
+        Turn 0 (system) ``(r, w)`` → turn 1 ``(r', w)`` by a robot move; turn 1 (environment)
+        → turn 2 ``(r, w')`` by a joint move of the adversarial Wumpuses; turn 2 (random) →
+        turn 0 ``(r, w'')`` by a joint move of the random ones, uniformly. Edges come in
+        state order, each state's in action order.
+        """
+        R, K = self.num_free, self.num_configs
+        adv, rnd = self._movers()
+        r = np.arange(R, dtype=np.int64)[:, None, None]
+        w = np.arange(K, dtype=np.int64)[None, :, None]
+        src, act, dst = [], [], []
+
+        def block(turn: int, next_r: np.ndarray, next_w: np.ndarray, a0: int) -> None:
+            # next_r, next_w broadcast to (R, K, moves); -1 where the move is not enabled.
+            ok = (next_r >= 0) & (next_w >= 0)
+            to = (turn + 1) % 3
+            src.append(np.broadcast_to((turn * R + r) * K + w, ok.shape)[ok])
+            act.append(np.broadcast_to(a0 + np.arange(ok.shape[2]), ok.shape)[ok])
+            dst.append(np.broadcast_to((to * R + next_r) * K + next_w, ok.shape)[ok])
+
+        block(0, tgt[:, None, :], w, 0)  # the robot moves, the configuration stays
+        adv_step = self._wumpus_step(adv)[None, :, :]
+        block(1, r, adv_step, 0)  # the adversarial Wumpuses move, the robot stays
+        block(2, r, self._wumpus_step(rnd)[None, :, :], adv_step.shape[2])  # the random ones
+        owner = np.repeat(np.array([1, 2, 3], dtype=np.uint8), R * K)
+        return owner, np.concatenate(src), np.concatenate(act), np.concatenate(dst)
 
     def initial_states(self) -> np.ndarray:
         """Arena ids of the initial states: robot at its start, each Wumpus anywhere allowed."""
@@ -527,10 +674,14 @@ class Gridworld:
 
 
 __all__ = [
+    "ADVERSARIAL",
     "MAX_GRID_CELLS",
     "MAX_STATES",
     "MAX_WUMPUSES",
+    "MOVE_KINDS",
+    "RANDOM",
     "ROBOT_MOVES",
+    "STILL",
     "WUMPUS_MOVES",
     "Gridworld",
     "Problem",
@@ -538,4 +689,5 @@ __all__ = [
     "find_problem",
     "format_bytes",
     "size_problem",
+    "turns_of",
 ]

@@ -72,8 +72,9 @@ Phase = Callable[[str], Any]
 def paper_applies(scenario: Scenario) -> bool:
     """Do the paper's figures describe this scenario?
 
-    Only the default 7×7 world (``Scenario.default(7)``, the paper's reconstruction) with the
-    default run settings (1000 steps, seed 0, mode paper, uniform Wumpus) is the paper's run.
+    Only the default 7×7 world (``Scenario.default(7)``, the paper's reconstruction, with its
+    adversarial Wumpus) with the default run settings (1000 steps, seed 0, mode paper, uniform
+    Wumpus policy) is the paper's run.
     """
     ref = Scenario.default(7)
     return (
@@ -156,9 +157,12 @@ class ExperimentResult:
     def figures(self) -> dict[str, Any]:
         """The reported figures (the keys of ``sensynth wumpus --json``).
 
-        ``max_belief`` and ``max_belief_cells`` count the initial belief too. Without a
-        simulation (the initial belief is not winning) the simulation figures are None and
-        ``losing_initial`` lists the losing initial states (else it is empty).
+        ``semantics`` is the question Win₁ answers (``"sure"``, or ``"almost-sure"`` with a
+        random Wumpus) and ``wumpus_moves`` how the Wumpuses move (``"adversarial"``,
+        ``"random"`` or ``"mixed"``). ``max_belief`` and ``max_belief_cells`` count the initial
+        belief too. Without a simulation (the initial belief is not winning) the simulation
+        figures are None and ``losing_initial`` lists the losing initial states (else it is
+        empty).
         """
         fig: dict[str, Any] = {
             "scenario": self.scenario.name,
@@ -170,6 +174,8 @@ class ExperimentResult:
             "build_s": self.build_s,
             "solve_s": self.solve_s,
             "initial_winning": self.initial_winning,
+            "semantics": self.solution.semantics,
+            "wumpus_moves": self.scenario.world.moves,
             "losing_initial": [] if self.initial_winning else self.losing_initial(),
         }
         if self.sim is None:

@@ -38,6 +38,12 @@ DIRECTIONS = {
 
 def _moved(who: str, name: str) -> str:
     parts = name.split("|")
+    if "-" in parts:
+        # A mix's joint move: "-" (domain.STILL) for the Wumpuses that do not move in the
+        # turn; the others are named by index, as in the scenario's errors.
+        movers = [i for i, p in enumerate(parts) if p != "-"]
+        parts = [parts[i] for i in movers]
+        who = ("Wumpus " if len(movers) == 1 else "Wumpuses ") + ", ".join(map(str, movers))
     if all(p == "stay" for p in parts):
         return f"{who} stayed"
     words = [DIRECTIONS.get(p, "nowhere" if p == "stay" else p) for p in parts]

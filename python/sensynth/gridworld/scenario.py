@@ -3,9 +3,10 @@
 A scenario file has the tables ``[grid]`` (``width``, ``height``, ``obstacles``, or a ``map``
 file with an optional ``cell`` merge factor, see :mod:`.maps`), ``[robot]``
 (``start``), ``[regions]`` (name = cells), ``[[wumpus]]`` (``region``, ``start`` = cells or
-``"unknown"``, ``can_stay``), ``[sensors]`` (``cells`` = ``"all"`` or cells, ``radius``,
-and the error model: ``false_positive``, ``false_negative``, ``delay``, with per-sensor
-``[sensors.overrides]`` ``smell_x_y = { false_positive = ..., delay = ... }``),
+``"unknown"``, ``can_stay``, ``moves`` = ``"adversarial"`` or ``"random"``), ``[sensors]``
+(``cells`` = ``"all"`` or cells, ``radius``, and the error model: ``false_positive``,
+``false_negative``, ``delay``, with per-sensor ``[sensors.overrides]``
+``smell_x_y = { false_positive = ..., delay = ... }``),
 ``[task]`` (``ltl``) and ``[run]`` (``steps``, ``seed``, ``mode``, ``env``, ``risk``,
 ``reading_budget``). Cells are
 ``[x, y]`` lists, or ``{ rect = [x0, y0, x1, y1] }`` (inclusive) with optional
@@ -79,7 +80,17 @@ from ..schema import (
     suggest,
 )
 from ..solve import Solution, solve
-from .domain import Cell, Gridworld, Problem, Wumpus, find_problem, size_problem
+from .domain import (
+    ADVERSARIAL,
+    MOVE_KINDS,
+    Cell,
+    Gridworld,
+    Problem,
+    Wumpus,
+    find_problem,
+    size_problem,
+    turns_of,
+)
 from .maps import load_map
 
 if sys.version_info >= (3, 11):
@@ -89,8 +100,12 @@ else:  # pragma: no cover
 
 Mode = Literal["paper", "rank", "greedy"]
 Env = Literal["uniform", "adversarial"]
+#: How a Wumpus moves (``[[wumpus]] moves``): chosen by the environment, or at random.
+Moves = Literal["adversarial", "random"]
 MODES: tuple[str, ...] = get_args(Mode)
 ENVS: tuple[str, ...] = get_args(Env)
+WUMPUS_MOVES: tuple[str, ...] = get_args(Moves)
+assert WUMPUS_MOVES == MOVE_KINDS
 _RUN_OPTIONS = frozenset({"steps", "seed", "mode", "env", "risk", "reading_budget"})
 #: Most physical steps a sensor answer may be late (the core's limit).
 MAX_DELAY = 64
@@ -206,6 +221,7 @@ class _WumpusDoc(BaseModel):
     region: Cells
     start: StartCells = "unknown"
     can_stay: StrictBool = False
+    moves: Moves = "adversarial"
 
 
 Rate = Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]
@@ -693,6 +709,7 @@ def _check_declared(doc: _ScenarioDoc, where: _Where) -> None:
         num_obstacles=_declared(doc.grid.obstacles)[0],
         region_sizes=[_declared(w.region)[1] for w in doc.wumpus],
         can_stay=any(w.can_stay for w in doc.wumpus),
+        turns=turns_of([w.moves for w in doc.wumpus]),
     )
     if p is not None:
         raise where.error(BudgetError, _doc_key(p.field), p.message)
@@ -755,7 +772,11 @@ def _build(doc: _ScenarioDoc, where: _Where) -> Gridworld:
             "every Wumpus must have the same can_stay (the model has one setting for all)",
         )
     wumpuses = tuple(
-        Wumpus(_enumerate(w.region), None if isinstance(w.start, str) else _enumerate(w.start))
+        Wumpus(
+            _enumerate(w.region),
+            None if isinstance(w.start, str) else _enumerate(w.start),
+            w.moves,
+        )
         for w in doc.wumpus
     )
     fields: dict[str, Any] = dict(
@@ -971,6 +992,8 @@ class Scenario:
             start = '"unknown"' if wu.start is None else _toml_cells(wu.start)
             out += ["", "[[wumpus]]", f"region = {_toml_cells(wu.region)}", f"start = {start}"]
             out.append(f"can_stay = {'true' if w.wumpus_can_stay else 'false'}")
+            if wu.moves != ADVERSARIAL:
+                out.append(f"moves = {_toml_str(wu.moves)}")
         cells = '"all"' if w.sensor_cells is None else _toml_cells(w.sensor_cells)
         out += ["", "[sensors]", f"cells = {cells}"]
         if w.sensing_radius is not None:
@@ -1090,6 +1113,33 @@ class Scenario:
             )
         return replace(self, **{k: v for k, v in kw.items() if v is not None})
 
+    def with_wumpus_moves(self, moves: str | None) -> Scenario:
+        """A copy in which every Wumpus moves so (``"adversarial"`` or ``"random"``).
+
+        None keeps the scenario's own ``[[wumpus]] moves``.
+
+        Raises:
+            InvalidArgumentError: ``moves`` is neither (with a did-you-mean).
+            ModelError: A random Wumpus would have a region cell without a move.
+        """
+        if moves is None:
+            return self
+        if moves not in WUMPUS_MOVES:
+            raise InvalidArgumentError(
+                f"with_wumpus_moves(): unknown moves {moves!r}" + suggest(str(moves), WUMPUS_MOVES)
+            )
+        w = self.world
+        world = replace(w, wumpuses=tuple(replace(x, moves=moves) for x in w.wumpuses))
+        return replace(self, world=world)
+
+    @property
+    def semantics(self) -> str:
+        """The question its solution answers: almost-sure with a random Wumpus, else sure.
+
+        ``"almost-sure"`` or ``"sure"``, as :attr:`sensynth.Solution.semantics` of its game.
+        """
+        return "almost-sure" if self.world.has_random else "sure"
+
     def with_noise(
         self,
         *,
@@ -1158,6 +1208,7 @@ __all__ = [
     "RESERVED_NAMES",
     "Scenario",
     "SensorNoise",
+    "WUMPUS_MOVES",
     "find_line",
     "key_path",
 ]
