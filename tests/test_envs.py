@@ -93,7 +93,9 @@ def test_spaces_and_action_encoding():
         "applied",
         "crash",
         "end_reason",
+        "semantics",
     }
+    assert info["semantics"] == "sure" == env.shield.semantics
     assert info["action_mask"].dtype == np.int8 and info["action_mask"].shape == (a + s,)
 
 
@@ -391,3 +393,120 @@ def test_a_wrapper_needs_a_game_env():
         ShieldWrapper(gym.make("CartPole-v1"))
     with pytest.raises(ss.InvalidArgumentError, match="unknown on_unsafe 'block'"):
         ShieldWrapper(WumpusEnv(), on_unsafe="block")
+
+
+# -- random states (2½-player games) ----------------------------------------------------------
+
+RANDOM_WUMPUS = Path(__file__).parent.parent / "examples" / "data" / "random_wumpus.toml"
+
+
+def coin_game() -> ss.Game:
+    """The system plays ``a`` to a random state that moves to ``heads`` (accepting) with
+    probability 0.8 and to ``tails`` with 0.2; both hand the turn back to the system."""
+    return ss.Game.explicit(
+        owner=[1, 3, 1, 1],
+        accepting=[2],
+        src=[0, 1, 1, 2, 3],
+        action=["a", "h", "t", "a", "a"],
+        dst=[1, 2, 3, 1, 1],
+        prob=[np.nan, 0.8, 0.2, np.nan, np.nan],
+        sys_actions=["a"],
+        env_actions=["h", "t"],
+        initial=[0],
+        obs=[0, 1, 2, 3],
+        state_names=["start", "coin", "heads", "tails"],
+    )
+
+
+def test_random_states_move_by_their_probabilities_never_by_the_policy():
+    game = coin_game()
+
+    def policy(q):
+        raise AssertionError(f"the policy was asked to move the random state {q}")
+
+    def run(seed):
+        env = GameEnv(game, env_policy=policy, max_steps=4000)
+        _, info = env.reset(seed=seed)
+        assert info["semantics"] == "almost-sure" == env.semantics == env.shield.semantics
+        seen = []
+        for _ in range(4000):
+            _, r, term, trunc, info = env.step(0)
+            seen.append(info["observations"][-1])
+            assert r == (info["observations"][-1] == 2)
+            if term or trunc:
+                break
+        return seen
+
+    seen = run(5)
+    assert seen == run(5) and seen != run(6)  # seeded: same seed, same trace
+    heads = sum(o == 2 for o in seen) / len(seen)
+    assert len(seen) == 4000 and abs(heads - 0.8) < 0.03  # 0.8 ± 4.7σ
+
+
+def test_the_agent_cannot_act_at_a_random_state():
+    env = GameEnv(coin_game())
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(0)
+    # The step hands the turn back only at a system state: the coin was tossed inside it.
+    assert env.game.owner[env.state] == ss.Player.SYSTEM and len(info["observations"]) == 2
+    ansi = GameEnv(coin_game(), render_mode="ansi")
+    ansi.reset(seed=0, options={"state": 0})
+    assert "system's turn" in ansi.render()
+
+
+def test_the_wumpus_env_samples_a_random_wumpus_seeded_whatever_the_policy():
+    def trace(seed, policy):
+        env = WumpusEnv(scenario=RANDOM_WUMPUS, env_policy=policy, max_steps=300)
+        _, info = env.reset(seed=seed)
+        assert info["semantics"] == "almost-sure"
+        rng = np.random.default_rng(1)
+        out = []
+        while True:
+            mask = info["action_mask"]
+            a = int(rng.choice(np.flatnonzero(mask))) if mask.any() else 0
+            obs, r, term, trunc, info = env.step(a)
+            out.append((int(obs), float(r), env.state))
+            if term or trunc:
+                assert not info["crash"]
+                return out
+
+    a = trace(3, "uniform")
+    assert a == trace(3, "uniform") and a != trace(4, "uniform")
+    # A random Wumpus is never the policy's: the adversarial heuristic changes nothing.
+    assert a == trace(3, "adversarial")
+
+
+def test_the_wumpus_env_overrides_the_wumpus_moves():
+    env = WumpusEnv(size=5, wumpus_moves="random")
+    assert env.semantics == "almost-sure" and env.game.has_random
+    assert env.scenario.world.moves == "random"
+    assert WumpusEnv(scenario=RANDOM_WUMPUS, wumpus_moves="adversarial").semantics == "sure"
+    with pytest.raises(ss.InvalidArgumentError, match="did you mean 'random'"):
+        WumpusEnv(size=5, wumpus_moves="randon")
+
+
+def test_a_mix_asks_the_policy_at_the_adversarial_turn_only():
+    sc = Scenario.from_text(
+        RANDOM_WUMPUS.read_text().replace(
+            "region = { rect = [1, 1, 5, 5] }", "region = { rect = [1, 1, 5, 2] }"
+        )
+        + '\n[[wumpus]]\nregion = { rect = [1, 4, 5, 5] }\nmoves = "adversarial"\n',
+        source="mix.toml",
+    )
+    assert sc.world.moves == "mixed"
+    game, sol = sc.solve()
+    asked = []
+
+    def policy(q):
+        asked.append(q)
+        return int(game.edges()[1][game.offsets[q]])
+
+    env = GameEnv(game, sol, env_policy=policy, max_steps=200)
+    _, info = env.reset(seed=0)
+    for _ in range(200):
+        mask = info["action_mask"]
+        _, _, term, trunc, info = env.step(int(np.flatnonzero(mask)[0]))
+        if term or trunc:
+            break
+    assert asked and all(game.owner[q] == ss.Player.ENVIRONMENT for q in asked)
+    assert info["semantics"] == "almost-sure"

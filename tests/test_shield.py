@@ -243,3 +243,23 @@ def test_sensynth_imports_without_gymnasium():
     assert r.returncode == 0, r.stderr
     assert "Shield" in r.stdout
     assert "pip install 'sensynth[gym]'" in r.stdout
+
+
+def test_the_shield_says_its_semantics():
+    game, sol = wumpus()
+    s = ss.Shield(game, sol)
+    assert s.semantics == sol.semantics == "sure" and "semantics='sure'" in repr(s)
+    # A random Wumpus: the shield keeps the play in the almost-sure region.
+    rs = Scenario.default(7).with_wumpus_moves("random")
+    rgame, rsol = rs.solve()
+    r = ss.Shield(rgame, rsol)
+    assert r.semantics == rsol.semantics == "almost-sure" and "semantics='almost-sure'" in repr(r)
+    assert r.solution is rsol
+    # On the 5×5 square the adversarial Wumpus wins: its shield allows nothing at the start,
+    # the random one's allows moves (the initial belief is almost surely winning).
+    sq = Scenario.default(7, region="square")
+    shields = {m: ss.Shield(*sq.with_wumpus_moves(m).solve()) for m in ("adversarial", "random")}
+    for m, sh in shields.items():
+        game = sh.game
+        sh.reset(int(game.obs[game.initial[0]]))
+        assert (sh.allowed() != [] or sh.query() is not None) == (m == "random")

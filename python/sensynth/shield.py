@@ -6,7 +6,8 @@ The shield tracks the belief B from what it is told, with the planner's update l
 - ``reset(obs)``: B₀ = {q₀ ∈ Q₀ | Obs(q₀) = obs} (losing initial states are kept: the shield
   then allows nothing, it does not refuse to start);
 - ``observe_action(a, obs)``: B' = obs ∩ {T(q, a) | q ∈ B};
-- ``observe_env(obs)``: B' = obs ∩ {T(q, σ) | q ∈ B, σ ∈ Σ₂};
+- ``observe_env(obs)``: B' = obs ∩ {T(q, σ) | q ∈ B, σ ∈ Σ₂} (after the environment's move
+  or nature's, at a random state);
 - ``observe_sensing(φ, v)``: B' = B ∩ ⟦φ⟧ if v else B \ ⟦φ⟧.
 
 :meth:`Shield.allowed` is allow(B) = ∩_{q∈B} allow(q), the system actions whose successor is in
@@ -20,6 +21,12 @@ in the worst case, a belief where f_P is defined, and there allow(B) is not empt
 
 The shield never chooses a progress action: any agent (a learner, a teleoperator) picks among
 :meth:`Shield.allowed`. :class:`sensynth.envs.ShieldWrapper` applies it to a Gymnasium agent.
+
+**Semantics.** On a game with random states (a 2½-player game) Win₁ is the almost-sure
+winning region, and so is what the shield keeps the play in: a random state of Win₁ has every
+successor of positive probability in Win₁ (the argument above holds as it is), but staying in
+Win₁ then guarantees the task only with probability 1, nature moving by the model's
+probabilities. :attr:`Shield.semantics` says which (``"sure"`` or ``"almost-sure"``).
 """
 
 from __future__ import annotations
@@ -61,6 +68,9 @@ class Shield:
         self.planner = Planner(game, solution, mode=mode, seed=0, sensing_budget=sensing_budget)
         self.solution = self.planner.solution
         self.mode = mode
+        #: The region the shield keeps the play in: ``"sure"`` winning, or ``"almost-sure"``
+        #: winning on a game with random states (:attr:`sensynth.Solution.semantics`).
+        self.semantics: str = self.solution.semantics
         self.num_actions = len(game.sys_actions)
         self.num_sensors = len(game.sensor_names)
         self._act_ix = {n: i for i, n in enumerate(game.sys_actions)}
@@ -86,7 +96,7 @@ class Shield:
         self.planner.core.acted(self._action_id(action, "observe_action()"), obs)
 
     def observe_env(self, obs: int) -> None:
-        """The environment moved and the system observed ``obs``."""
+        """The environment (or nature, at a random state) moved; the system observed ``obs``."""
         self.planner.core.env_moved(obs)
 
     def observe_sensing(self, sensor: str | int, value: bool) -> None:
@@ -174,8 +184,8 @@ class Shield:
 
     def __repr__(self) -> str:
         return (
-            f"Shield({self.game!r}, mode={self.mode!r}, {self.num_actions} actions, "
-            f"{self.num_sensors} sensors)"
+            f"Shield({self.game!r}, mode={self.mode!r}, semantics={self.semantics!r}, "
+            f"{self.num_actions} actions, {self.num_sensors} sensors)"
         )
 
     # -- internals -------------------------------------------------------------------------

@@ -8,7 +8,10 @@ Model (see docs/gym.md):
   (``game.sys_actions``), ids ``A..A+S-1`` the sensing actions (``game.sensor_names``);
   :attr:`GameEnv.action_names` lists them in that order.
 - **Step**: a physical action moves the true state (if it is enabled there; else nothing
-  happens), then the environment policy plays until it is the system's turn again. A sensing
+  happens), then the environment plays until it is the system's turn again: the environment
+  policy at the environment's states, nature at random states (:attr:`Player.RANDOM`: a move
+  drawn by the game's probabilities from the environment's generator, seeded by
+  ``reset(seed=...)``; neither the agent nor the policy chooses there). A sensing
   action answers whether its formula holds at the true state (``info["sensing_answer"]``) and
   moves nothing; a sensor that is not enabled at every state of the belief answers nothing
   (``None``), since the agent cannot know whether it is enabled at the true state.
@@ -21,7 +24,8 @@ Model (see docs/gym.md):
 - **info**: ``action_mask`` (:meth:`Shield.action_mask`: allow(B) and the sensors that split
   B), ``sensing_answer``, ``observations`` (after each physical move of the step, the last one
   the returned observation; at reset the initial one first), ``belief_size``, ``applied``
-  (the action had an effect), ``crash`` and ``end_reason``.
+  (the action had an effect), ``crash``, ``end_reason`` and ``semantics`` (the shield's
+  region: ``"sure"``, or ``"almost-sure"`` on a game with random states).
 
 The belief is tracked by a :class:`~sensynth.Shield` from the observations alone, exactly as an
 agent that remembers them could; ``crash`` and ``end_reason`` speak about the true state and
@@ -64,7 +68,8 @@ class GameEnv(gym.Env[np.int64, np.int64]):
         env_policy: ``"uniform"`` (among the enabled moves), an integer score per game state
             (greedy: a successor of least score, ties broken uniformly), or a callable
             ``state -> environment action id | None`` (None ends the episode), as in
-            :func:`sensynth.simulate`. Random choices come from ``reset(seed=...)``.
+            :func:`sensynth.simulate`; it plays the environment's states only (random states
+            move by their probabilities). Random choices come from ``reset(seed=...)``.
         max_steps: Steps before the episode is truncated.
         mode: Progress mode of the tracking shield (what its f_S queries aim at).
         reward_fn: ``(state, action, next_state) -> reward`` replacing the F count.
@@ -108,6 +113,10 @@ class GameEnv(gym.Env[np.int64, np.int64]):
         self.action_space = spaces.Discrete(self.num_actions + self.num_sensors)
         self.observation_space = spaces.Discrete(int(game.obs.max()) + 1)
         self._owner = game.owner
+        self._has_random = game.has_random
+        self._prob = game.prob if self._has_random else None
+        #: The shield's region: "sure", or "almost-sure" on a game with random states.
+        self.semantics = self.shield.semantics
         self._obs = game.obs
         self._accepting = game.accepting
         self._doomed = game.doomed
@@ -146,7 +155,7 @@ class GameEnv(gym.Env[np.int64, np.int64]):
         self.shield.reset(int(self._obs[q]))
         observations = [int(self._obs[q])]
         truncated = False
-        if self._end is None and self._owner[q] == Player.ENVIRONMENT:
+        if self._end is None and self._owner[q] != Player.SYSTEM:
             _, truncated = self._environment_moves(observations)
         if truncated:
             self._end = "the environment did not hand the turn back"
@@ -188,7 +197,7 @@ class GameEnv(gym.Env[np.int64, np.int64]):
                 self.shield.observe_action(a, observations[-1])
                 landed += int(self._accepting[q])
                 self._end = self._end_reason(q)
-                if self._end is None and self._owner[q] == Player.ENVIRONMENT:
+                if self._end is None and self._owner[q] != Player.SYSTEM:
                     moved, truncated = self._environment_moves(observations)
                     landed += moved
         else:
@@ -236,7 +245,9 @@ class GameEnv(gym.Env[np.int64, np.int64]):
     def _render_text(self) -> str:
         q = self._state
         assert q is not None
-        who = "system" if self._owner[q] == Player.SYSTEM else "environment"
+        who = {Player.SYSTEM: "system", Player.ENVIRONMENT: "environment"}.get(
+            Player(int(self._owner[q])), "nature"
+        )
         line = (
             f"step {self._steps}: state {self.game.state_name(q)} ({who}'s turn), "
             f"belief {len(self.shield.belief)} states"
@@ -286,7 +297,10 @@ class GameEnv(gym.Env[np.int64, np.int64]):
         )
 
     def _environment_moves(self, observations: list[int]) -> tuple[int, bool]:
-        """Play the environment until the system's turn or the end: (F landings, truncated)."""
+        """Play the environment and nature until the system's turn or the end.
+
+        Returns (F landings, truncated).
+        """
         q = self._state
         assert q is not None
         landed = 0
@@ -306,8 +320,14 @@ class GameEnv(gym.Env[np.int64, np.int64]):
         return landed, True
 
     def _env_choice(self, q: int) -> int | None:
-        """The environment's next state from ``q``, or None when it stops."""
+        """The next state from ``q`` (an environment or random state), or None when it stops."""
         lo, hi = int(self._offsets[q]), int(self._offsets[q + 1])
+        if self._has_random and self._owner[q] == Player.RANDOM:
+            # Nature: a move drawn by its probabilities (inverse CDF over the state's row).
+            assert self._prob is not None
+            cdf = np.cumsum(self._prob[lo:hi])
+            k = int(np.searchsorted(cdf, self.np_random.random() * cdf[-1], side="right"))
+            return int(self._edge_dst[lo + min(k, hi - lo - 1)])
         if self._policy == "uniform":
             return int(self._edge_dst[lo + self.np_random.integers(hi - lo)])
         if self._policy == "greedy":
@@ -350,6 +370,7 @@ class GameEnv(gym.Env[np.int64, np.int64]):
             "applied": applied,
             "crash": bool(self._crash is not None and self._crash[q]),
             "end_reason": self._end,
+            "semantics": self.semantics,
         }
 
 

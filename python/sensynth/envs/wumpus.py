@@ -4,9 +4,12 @@ A :class:`~sensynth.envs.GameEnv` over a scenario's product game (the default on
 ``Scenario.default(size)`` or a TOML file): the robot is the agent, its observation is its own
 cell and the turn, its actions are the 8 moves then one ``smell_x_y`` per sensed cell, and the
 Wumpus moves inside ``step`` (uniformly, or greedily towards the robot with
-``env_policy="adversarial"``, the gridworld's adversarial heuristic). ``render_mode="ansi"``
-draws the grid as text, ``"rgb_array"`` as an image (numpy only: the matplotlib frames of
-:mod:`sensynth.gridworld.render` draw recorded runs and cost tens of milliseconds a frame).
+``env_policy="adversarial"``, the gridworld's adversarial heuristic). A random Wumpus
+(``[[wumpus]] moves = "random"``, or ``wumpus_moves="random"``) moves uniformly whatever the
+policy, drawn from the seeded generator, and the shield keeps the almost-sure region.
+``render_mode="ansi"`` draws the grid as text, ``"rgb_array"`` as an image (numpy only: the
+matplotlib frames of :mod:`sensynth.gridworld.render` draw recorded runs and cost tens of
+milliseconds a frame).
 """
 
 from __future__ import annotations
@@ -38,7 +41,10 @@ class WumpusEnv(GameEnv):
             nor ``scenario`` is given).
         scenario: A scenario TOML file (or a :class:`Scenario`) instead of the default.
         mode: Progress mode of the tracking shield; default: the scenario's ``run.mode``.
-        env_policy: ``"uniform"`` or ``"adversarial"``; default: the scenario's ``run.env``.
+        env_policy: ``"uniform"`` or ``"adversarial"``; default: the scenario's ``run.env``
+            (it drives the adversarial Wumpuses only).
+        wumpus_moves: ``"adversarial"`` or ``"random"`` for every Wumpus; default: each
+            Wumpus's ``moves`` in the scenario.
         max_steps: Steps before the episode is truncated.
         reward_fn: As in :class:`GameEnv`.
         render_mode: None, ``"ansi"`` or ``"rgb_array"``.
@@ -51,6 +57,7 @@ class WumpusEnv(GameEnv):
         scenario: str | Path | Scenario | None = None,
         mode: str | None = None,
         env_policy: str | None = None,
+        wumpus_moves: str | None = None,
         max_steps: int = 1000,
         reward_fn: RewardFn | None = None,
         render_mode: str | None = None,
@@ -68,6 +75,7 @@ class WumpusEnv(GameEnv):
                 f"WumpusEnv(): scenario: expected a TOML path or a Scenario, got "
                 f"{type(scenario).__name__}"
             )
+        sc = sc.with_wumpus_moves(wumpus_moves)
         mode = sc.mode if mode is None else mode  # the planner checks it
         policy = sc.env if env_policy is None else env_policy
         if policy not in ENVS:
