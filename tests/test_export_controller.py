@@ -25,6 +25,7 @@ from strategies import ENV_ACTIONS, SYS_ACTIONS, to_game
 
 DATA = Path(__file__).parent / "data"
 WUMPUS7 = Path(sensynth.gridworld.__file__).parent / "scenarios" / "wumpus7.toml"
+RANDOM_WUMPUS = Path(__file__).parent.parent / "examples" / "data" / "random_wumpus.toml"
 MODES = ["paper", "rank", "greedy"]
 
 
@@ -251,6 +252,34 @@ def test_standalone_module_decides_as_the_planner_on_random_games(mode, tmp_path
     steps = sum(len(r["steps"]) for _, runs in cases for r in runs)
     # Every recorded step and every refused start was checked.
     assert checked == steps + resets and steps > 1000 and resets > 0
+
+
+def test_the_machine_carries_its_semantics(wumpus, tmp_path):
+    game, sol = wumpus
+    m = ss.export_controller(game, sol, mode="greedy")
+    assert m.semantics == m.document()["semantics"] == "sure"
+    sure = tmp_path / "sure"
+    sure.mkdir()
+    mod = load_module(sure, m.to_python())
+    assert mod.SEMANTICS == "sure" and "Semantics sure" in (mod.__doc__ or "")
+    assert "greedy, sure winning" in m.to_dot(max_nodes=1000)
+    # A random Wumpus: the almost-sure region, random turns read like the environment's.
+    rgame, rsol = ss.gridworld.Scenario.load(RANDOM_WUMPUS).solve()
+    r = ss.export_controller(rgame, rsol)
+    text = r.to_json()
+    doc = json.loads(text)
+    assert r.semantics == doc["semantics"] == rsol.semantics == "almost-sure"
+    assert list(doc)[:5] == ["format", "version", "mode", "semantics", "fingerprint"]
+    assert doc == r.document() and '"semantics":"almost-sure"' in text
+    assert {n["turn"] for n in doc["nodes"]} == {"system", "random"}
+    assert all(n["output"] is None for n in doc["nodes"] if n["turn"] == "random")
+    module = r.to_python()
+    mod = load_module(tmp_path, module)
+    assert mod.SEMANTICS == "almost-sure" and "probability 1" in (mod.__doc__ or "")
+    # The standalone module decides as the planner on it too (nature moving uniformly).
+    runs = [planner_run(rgame, rsol, "paper", seed, 300) for seed in range(3)]
+    assert any(s["kind"] == "env" for run in runs for s in run["steps"])
+    assert replay_standalone(tmp_path, [(module, runs)]) == 900
 
 
 def test_standalone_module_refuses_inputs_it_does_not_have(wumpus, tmp_path):
