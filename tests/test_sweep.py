@@ -62,6 +62,7 @@ def test_small_sweep_rows(small):
         assert r["status"] == "ok" and r["error"] == ""
         assert r["version"] == sensynth.__version__
         assert r["steps"] == 50 and r["initial_winning"] is True
+        assert r["semantics"] == "sure" and r["wumpus_moves"] == "adversarial"
         assert set(TIMING_COLUMNS) <= set(r)
     # Points that share the game share its build and solve figures.
     assert len({(r["states"], r["build_s"], r["solve_s"]) for r in rows}) == 1
@@ -199,6 +200,11 @@ ERRORS = [
         ":1: default.sise: unknown key 'sise' in the default table (did you mean 'size'?)",
     ),
     (
+        "two-moves-axes",
+        '[axes]\nwumpus_moves = ["random"]\n"wumpus.moves" = ["random"]\n',
+        ":2: axes.wumpus_moves: 'wumpus.moves' has two axes",
+    ),
+    (
         "both-bases",
         'scenario = "x.toml"\ndefault = {}\n',
         ":2: default: give either scenario or default, not both",
@@ -228,3 +234,46 @@ def test_option_errors(tmp_path, capsys):
     if importlib.util.find_spec("pyarrow") is None:
         assert main(["sweep", str(sw), "--out", str(tmp_path / "t.parquet")]) == 2
         assert "pip install pyarrow" in capsys.readouterr().err
+
+
+MOVES = """\
+default = { size = 7, region = "square" }
+job = "JOB"
+[axes]
+wumpus_moves = ["adversarial", "random", "randm"]
+"""
+
+
+def test_a_wumpus_moves_axis_and_the_semantics_column(tmp_path, capsys):
+    sw = write(tmp_path, MOVES.replace("JOB", "run") + "steps = [300]\n")
+    sweep = load_sweep(sw)
+    assert [a.kind for a in sweep.axes] == ["scenario", "job"]
+    assert sweep.axes[0].target == ("wumpus", "moves")
+    rows = run_sweep(sweep, workers=1)
+    adv, rnd, bad = rows
+    # The filled 5×5 square is lost against an adversarial Wumpus, won almost surely against a
+    # random one.
+    assert (adv["status"], adv["semantics"], adv["initial_winning"]) == ("ok", "sure", False)
+    assert (rnd["status"], rnd["semantics"], rnd["initial_winning"]) == ("ok", "almost-sure", True)
+    assert rnd["f_visits"] > 0 and rnd["crashes"] == 0 and adv["f_visits"] is None
+    assert bad["status"] == "failed" and "wumpus[0].moves" in bad["error"]
+    assert "did you mean 'random'" in bad["error"] and "\n" not in bad["error"]
+    # The CSV has the column.
+    assert main(["sweep", str(sw), "--workers", "1"]) == 0
+    table = list(csv.DictReader(capsys.readouterr().out.splitlines()))
+    assert [r["semantics"] for r in table] == ["sure", "almost-sure", ""]
+    assert [r["wumpus_moves"] for r in table] == ["adversarial", "random", "randm"]
+
+
+def test_the_semantics_column_of_verify_and_sensors_jobs(tmp_path):
+    for job in ("verify", "sensors"):
+        text = MOVES.replace("JOB", job).replace(', "randm"', "")
+        if job == "sensors":
+            text += "steps = [50]\nseeds = [1]\n"
+        rows = run_sweep(load_sweep(write(tmp_path, text, f"{job}.toml")), workers=1)
+        assert [(r["status"], r["semantics"], r["initial_winning"]) for r in rows] == [
+            ("ok", "sure", False),
+            ("ok", "almost-sure", True),
+        ], job
+        if job == "verify":
+            assert rows[1]["almost_sure"] is True and rows[1]["dead_end_free"] is True

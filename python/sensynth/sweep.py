@@ -9,11 +9,15 @@ A sweep file (TOML) names a base model, a job and the axes::
     seed = [0, 1, 2, 3]
     mode = ["paper", "rank", "greedy"]
     "sensors.radius" = [1, 2]
+    wumpus_moves = ["adversarial", "random"]
 
 The sweep's points are the product of the axes, in file order (the last axis varies fastest).
 An axis key is a job option (:data:`JOB_OPTIONS`), a key of the ``default`` table (``size``,
-``region``, ``wumpuses``; only with a default base) or a dotted key of the scenario schema
+``region``, ``wumpuses``; only with a default base), ``wumpus_moves`` (how every Wumpus moves,
+``"adversarial"`` or ``"random"``: ``wumpus.moves``) or a dotted key of the scenario schema
 (``sensors.radius``, ``grid.width``; ``wumpus.can_stay`` sets it in every ``[[wumpus]]``).
+Every row that ran has a ``semantics`` column: ``"sure"``, or ``"almost-sure"`` where a
+Wumpus moves at random (Win₁ is then the almost-sure region).
 
 The schema of the sweep file is declared with pydantic and reported like the scenario
 reader's (:mod:`sensynth.schema`): one line, ``file:line: key.path: what is wrong``. Values are
@@ -82,6 +86,8 @@ JOB_OPTIONS: dict[str, tuple[str, ...]] = {
 }
 #: Keys of the ``default`` table (also usable as axes with a default base).
 DEFAULT_KEYS = ("size", "region", "wumpuses")
+#: Axes that name a scenario key by another name: ``wumpus_moves`` sets every Wumpus's moves.
+SCENARIO_ALIASES: dict[str, tuple[str, ...]] = {"wumpus_moves": ("wumpus", "moves")}
 #: Columns that measure time: they differ between runs of the same sweep.
 TIMING_COLUMNS = ("build_s", "solve_s", "mean_decision_us", "p99_decision_us", "point_s")
 #: Columns every row starts with (then the axes, then the job's figures).
@@ -211,6 +217,8 @@ def _axis(key: str, values: list[Any], doc: _SweepDoc, where: _Where) -> Axis:
         return Axis(key, tuple(values), "job", (parts[1],))
     if key in options:
         return Axis(key, tuple(values), "job", (key,))
+    if key in SCENARIO_ALIASES:
+        return Axis(key, tuple(values), "scenario", SCENARIO_ALIASES[key])
     if key in DEFAULT_KEYS:
         if doc.scenario is not None:
             raise where.error(
@@ -223,7 +231,7 @@ def _axis(key: str, values: list[Any], doc: _SweepDoc, where: _Where) -> Axis:
     if len(parts) == 1:
         from .gridworld.scenario import _ScenarioDoc
 
-        known = [*options, *(DEFAULT_KEYS if doc.scenario is None else ())]
+        known = [*options, *SCENARIO_ALIASES, *(DEFAULT_KEYS if doc.scenario is None else ())]
         if key not in _ScenarioDoc.model_fields:
             raise where.error(
                 FormatError,
@@ -264,10 +272,11 @@ def load_sweep(path: str | Path) -> Sweep:
     if doc.scenario is not None and doc.default is not None:
         raise where.error(FormatError, ("default",), "give either scenario or default, not both")
     axes = tuple(_axis(k, v, doc, where) for k, v in doc.axes.items())
-    targets = [a.target for a in axes if a.kind != "scenario"]
+    targets = [(a.kind == "scenario", a.target) for a in axes]
     for a in axes:
-        if a.kind != "scenario" and targets.count(a.target) > 1:
-            raise where.error(FormatError, ("axes", a.key), f"{a.target[0]!r} has two axes")
+        if targets.count((a.kind == "scenario", a.target)) > 1:
+            name = ".".join(a.target) if a.kind == "scenario" else a.target[0]
+            raise where.error(FormatError, ("axes", a.key), f"{name!r} has two axes")
     n = math.prod(len(a.values) for a in axes)
     if n > MAX_POINTS:
         raise where.error(BudgetError, ("axes",), f"{n:,} points, over {MAX_POINTS:,}")
@@ -417,22 +426,23 @@ def _job(job: str, g: _Game, opts: Mapping[str, Any], seed: int) -> dict[str, An
         sc = g.scenario.with_options(seed=seed, **run_opts)
         r = experiment.run(sc, game=g.game, solution=g.solution)
         return r.figures() | {"build_s": g.build_s, "solve_s": g.solve_s}
+    head = {"semantics": g.solution.semantics, "wumpus_moves": g.scenario.world.moves}
     if not g.solution.initial_winning:
-        return {"initial_winning": False, "losing_initial": _losing_initial(g)}
+        return {"initial_winning": False} | head | {"losing_initial": _losing_initial(g)}
     max_conf = _int_option(opts, "max_configurations", 5_000_000, 1)
     if job == "verify":
         from .verify import verify
 
         mode = _mode(opts, ("paper", "rank", "greedy", "fixed"))
         v = verify(g.game, g.solution, mode=mode, max_configurations=max_conf)
-        return {"initial_winning": True} | v.to_dict()
+        return {"initial_winning": True} | head | v.to_dict()
     from .verify import compare_sensor_sets, design_sensors
 
     mode = _mode(opts, ("paper", "rank", "greedy"))
     steps = _int_option(opts, "steps", 1000, 1)
     seeds = _int_option(opts, "seeds", 5, 1)
     d = design_sensors(g.game, g.solution, mode=mode, max_configurations=max_conf)
-    fig: dict[str, Any] = {"initial_winning": True} | d.figures()
+    fig: dict[str, Any] = {"initial_winning": True} | head | d.figures()
     if d.full_set_ok:
         fig["simulation"] = compare_sensor_sets(
             g.game, g.solution, d.sensors, mode=mode, steps=steps, seeds=seeds, first_seed=seed
@@ -784,6 +794,7 @@ __all__ = [
     "DEFAULT_KEYS",
     "JOBS",
     "JOB_OPTIONS",
+    "SCENARIO_ALIASES",
     "TIMING_COLUMNS",
     "Axis",
     "Progress",
