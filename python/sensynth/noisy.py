@@ -13,6 +13,14 @@ f_S on it otherwise (see docs/noisy.md for the rule, its fallback and the guaran
 the model, at most δ per decision of being unsafe for the true state, T·δ over T decisions).
 With every rate 0 and no delay the planner is the exact composite strategy, decision for
 decision.
+
+On a game with random states the rule runs on the almost-sure region (Win₁ of
+:func:`sensynth.solve`, whose :attr:`~sensynth.Solution.semantics` is ``"almost-sure"``): the
+posterior moves random states by the game's own probabilities and only the environment's
+states by ``env_weights``; a crash is still a step leaving Win₁, so the bound is on leaving
+the almost-sure region. The reports of the rule's figures (``risk_bound``, ``crashes``: the
+experiment's figures, ``sensynth run --json``, a sweep's table; :func:`risk_report`) carry
+that ``semantics``.
 """
 
 from __future__ import annotations
@@ -218,6 +226,34 @@ def crash_rate(crashes: int, steps: int, *, per: int = 1000) -> tuple[float, flo
     return (per * crashes / steps if steps else 0.0), per * lo, per * hi
 
 
+def risk_report(summary: Mapping[str, Any], semantics: str, *, per: int = 1000) -> dict[str, Any]:
+    """The noisy rule's figures of a run, and the region they speak of.
+
+    Args:
+        summary: ``SimulationResult.summary()`` of the run.
+        semantics: ``Solution.semantics`` of its game: ``"sure"``, or ``"almost-sure"`` (a
+            crash is then a step leaving the almost-sure region).
+        per: Steps the crash rate is counted per.
+
+    Returns:
+        ``semantics``, ``steps``, ``crashes``, ``crash_rate`` with its 95% interval
+        (``crash_rate_low``, ``crash_rate_high``, per ``per`` steps), ``risk_bound`` and
+        ``risk_spent``.
+    """
+    crashes, steps = int(summary["crashes"]), int(summary["steps"])
+    rate, lo, hi = crash_rate(crashes, steps, per=per)
+    return {
+        "semantics": semantics,
+        "steps": steps,
+        "crashes": crashes,
+        "crash_rate": rate,
+        "crash_rate_low": lo,
+        "crash_rate_high": hi,
+        "risk_bound": float(summary["risk_bound"]),
+        "risk_spent": float(summary.get("risk_spent", 0.0)),
+    }
+
+
 __all__ = [
     "DEFAULT_READING_BUDGET",
     "DEFAULT_RISK",
@@ -228,6 +264,7 @@ __all__ = [
     "as_truth_rows",
     "error_models",
     "per_state",
+    "risk_report",
     "truth_rows",
     "wilson_interval",
 ]
