@@ -22,6 +22,11 @@ from .arguments import expect
 from .errors import InvalidArgumentError
 from .game import Game, Player
 
+#: :attr:`Solution.semantics` of a game without random states: Win₁ is sure winning.
+SURE = "sure"
+#: :attr:`Solution.semantics` of a game with random states: Win₁ is almost-sure winning.
+ALMOST_SURE = "almost-sure"
+
 
 class Solution:
     """Win₁, ranks, WS and allow of a game, as numpy arrays with named lookups.
@@ -87,19 +92,18 @@ class Solution:
         return np.asarray(self.core.allowed)
 
     @property
-    def semantics(self) -> str:
-        """The question answered: ``"almost-sure"`` or ``"sure"``.
-
-        Almost-sure when the game has random states (Win₁ is won with probability 1 against
-        every environment, random states moving by their probabilities), else sure (won
-        against every environment, surely).
-        """
-        return "almost-sure" if self.game.has_random else "sure"
-
-    @property
     def num_layers(self) -> int:
         """Number of rank layers m + 1."""
         return int(self.core.num_layers)
+
+    @property
+    def semantics(self) -> str:
+        """The question Win₁ answers: ``"sure"``, or ``"almost-sure"`` with random states.
+
+        Almost sure: the task holds with probability 1 against every environment, nature
+        moving by its probabilities (:attr:`Game.has_random`).
+        """
+        return ALMOST_SURE if self.game.has_random else SURE
 
     @property
     def initial_winning(self) -> bool:
@@ -208,4 +212,4 @@ def solve(game: Game) -> Solution:
     return Solution(game, _core.solve_buchi(game.core))
 
 
-__all__ = ["Solution", "solve"]
+__all__ = ["ALMOST_SURE", "SURE", "Solution", "solve"]
