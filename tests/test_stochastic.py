@@ -307,3 +307,21 @@ def test_large_random_games_solve_alike_on_any_number_of_threads():
     for a, b in zip(*out):
         assert np.array_equal(a, b)
     assert 0 < out[0][0].sum() < n
+
+
+def test_a_saved_product_with_doomed_random_states_loads(tmp_path):
+    # The product does not expand doomed states: a doomed random state has no moves, which
+    # is fine (it is lost whatever it does); any other random state must move.
+    for seed in range(8):
+        game = ss.product(random_arena(200 + seed), "G !p & GF q")
+        doomed_random = game.doomed & (game.owner == 3)
+        path = tmp_path / f"g{seed}.json"
+        ss.save(game, path)
+        back = ss.load(path)
+        assert np.array_equal(back.doomed, game.doomed)
+        assert np.array_equal(back.owner, game.owner)
+        assert np.array_equal(ss.solve(back).win, ss.solve(game).win)
+        if doomed_random.any():
+            break
+    else:
+        pytest.fail("no product with a doomed random state among the seeds")

@@ -203,7 +203,7 @@ impl Components {
                 0
             },
         };
-        g.check_random_moves()?;
+        g.check_random_moves(None)?;
         Ok(g)
     }
 

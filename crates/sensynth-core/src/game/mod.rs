@@ -193,7 +193,9 @@ impl TurnGraph {
             None => None,
         };
         let num_random = owner.iter().filter(|&&p| p == Player::Random).count();
-        let g = TurnGraph {
+        // A random state without moves is refused by the arena and game builders, which
+        // know the doomed states (a saved product's doomed states have no moves).
+        Ok(TurnGraph {
             owner,
             obs,
             initial: init,
@@ -202,9 +204,7 @@ impl TurnGraph {
             env_actions,
             prob,
             num_random,
-        };
-        g.check_random_moves()?;
-        Ok(g)
+        })
     }
 
     /// Does some state move at random?
@@ -226,14 +226,17 @@ impl TurnGraph {
         g
     }
 
-    /// Every random state has a move (nature must move).
-    pub fn check_random_moves(&self) -> Result<()> {
+    /// Every random state has a move (nature must move), but for the `doomed` ones (lost
+    /// whatever they do: a product does not expand them).
+    pub fn check_random_moves(&self, doomed: Option<&StateSet>) -> Result<()> {
         if !self.has_random() {
             return Ok(());
         }
-        match (0..self.num_states() as u32)
-            .find(|&q| self.owner[q as usize] == Player::Random && self.graph.degree(q) == 0)
-        {
+        match (0..self.num_states() as u32).find(|&q| {
+            self.owner[q as usize] == Player::Random
+                && self.graph.degree(q) == 0
+                && !doomed.is_some_and(|d| d.contains(q as usize))
+        }) {
             Some(q) => Err(Error::BadProbability {
                 context: format!("random state {q}"),
                 msg: "it has no successors (a random state must move)".into(),

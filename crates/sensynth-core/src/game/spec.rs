@@ -618,6 +618,7 @@ impl ModelSpec {
     /// Validate and build the arena.
     pub fn build_arena(&self) -> Result<Arena> {
         let p = self.parts()?;
+        p.graph.check_random_moves(None)?;
         let mut arena = Arena::new(p.graph, p.props, p.sensors)?;
         arena.predicates = p.predicates;
         arena.state_names = p.state_names;
@@ -646,6 +647,7 @@ impl ModelSpec {
             .map(|d| masks.resolve(d, "doomed"))
             .transpose()?
             .unwrap_or_else(|| StateSet::new(n));
+        p.graph.check_random_moves(Some(&doomed))?;
         let mut phases = crate::timing::Phases::start("model");
         let mut g = super::Game::new(p.graph, acc, p.sensors)?.with_doomed(doomed)?;
         phases.done("game and reverse index");
