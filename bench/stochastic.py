@@ -39,6 +39,7 @@ CASES: dict[str, tuple[dict[str, Any], str]] = {
 # Planner cases: (scenario parameters, steps).
 PLANNERS: dict[str, tuple[dict[str, Any], int]] = {
     "planner7-rw": ({"size": 7, "region": "square"}, 1000),
+    "planner7-ring-rw": ({"size": 7, "region": "ring"}, 1000),
     "planner16-3w-rw": ({"size": 16, "region": "ring", "wumpuses": 3}, 1000),
 }
 

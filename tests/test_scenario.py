@@ -66,9 +66,9 @@ def counted_work() -> Iterator[Work]:
         work.lines += 1
         return find(*args)
 
-    def count_region(region: Any, start: Any = None) -> Any:
+    def count_region(region: Any, *rest: Any) -> Any:
         work.region_cells += len(region)
-        return wumpus(region, start)
+        return wumpus(region, *rest)
 
     def count_arena(self: Any, **kw: Any) -> Any:
         work.arenas += 1
