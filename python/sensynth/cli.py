@@ -529,6 +529,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
     con = _console()
     _say(con, f"closed-loop verification of {args.model}")
+    if game.has_random:
+        _say(con, "random states move by chance: almost sure over nature and the controller")
     t = Table()
     for col in ("mode", "configurations", "beliefs", "complete", "dead-end free", "almost sure"):
         t.add_column(col)

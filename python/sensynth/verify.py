@@ -7,6 +7,14 @@ holds on all of them (no dead end; otherwise a shortest counterexample), and whe
 holds almost surely against every environment behaviour (no reachable end component of the
 induced Markov decision process avoids F). See docs/verification.md.
 
+Random states (a 2½-player game, owner 3) are chance in that Markov decision process, like the
+controller's randomisation: an end component keeps every branch of a random configuration
+inside, so the verdict is almost-sure satisfaction over nature's and the controller's coins,
+against every behaviour of the (adversarial) environment. Every :class:`Verification` says so:
+``nature`` is ``"random"`` when the game has random states (``"none"`` otherwise) and
+``semantics`` maps its verdict to how random states are read in it, ``{"almost_sure":
+"chance"}`` (docs/exact.md, "Random states").
+
 :func:`design_sensors` drops sensors greedily (most expensive first) while the closed loop
 stays dead-end free and almost-sure winning.
 """
@@ -54,9 +62,24 @@ class ClosedLoopPath:
     belief: list[int]
 
 
+#: How :func:`verify` reads random states in its verdict (the same for every game).
+VERIFY_SEMANTICS: dict[str, str] = {"almost_sure": "chance"}
+
+
+def nature_of(game: Game) -> str:
+    """``"random"`` when ``game`` has random states (owner 3), else ``"none"``."""
+    return "random" if game.has_random else "none"
+
+
 @dataclass(frozen=True)
 class Verification:
-    """The verdict of :func:`verify` (see the module docstring)."""
+    """The verdict of :func:`verify` (see the module docstring).
+
+    ``nature`` is ``"random"`` when the game has random states, else ``"none"``;
+    ``semantics`` maps the verdict ``almost_sure`` to how random states are read in it:
+    ``"chance"`` (each successor with its positive probability; the environment stays an
+    adversary).
+    """
 
     mode: str
     configurations: int
@@ -69,6 +92,8 @@ class Verification:
     counterexample: ClosedLoopPath | None = None
     losing_loop: ClosedLoopPath | None = None
     loop_configurations: list[tuple[int, list[int]]] = field(default_factory=list)
+    nature: str = "none"
+    semantics: dict[str, str] = field(default_factory=lambda: dict(VERIFY_SEMANTICS))
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
@@ -134,6 +159,7 @@ def _verification(game: Game, raw: dict[str, Any]) -> Verification:
         counterexample=_path(game, raw["counterexample"]),
         losing_loop=_path(game, raw["losing_loop"]),
         loop_configurations=[(int(q), [int(x) for x in b]) for q, b in raw["loop_configurations"]],
+        nature=nature_of(game),
     )
 
 
