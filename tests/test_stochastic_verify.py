@@ -485,6 +485,24 @@ def test_verify_cli_json_reports_the_semantics(tmp_path, capsys):
     assert main(["verify", str(path)]) == 0
     out = capsys.readouterr().out
     assert "random states" in out
+    # Not winnable: nature reaches the system's dead end 2 with positive probability. The
+    # JSON still says how nature was read.
+    lost = ss.Game.explicit(
+        owner=np.array([1, 3, 1]),
+        accepting=np.array([True, False, False]),
+        src=np.array([0, 1, 1]),
+        action=np.array(["a", "x", "y"], dtype=object),
+        dst=np.array([1, 0, 2]),
+        sys_actions=["a"],
+        env_actions=["x", "y"],
+        initial=np.array([0]),
+    )
+    path = tmp_path / "lost.json"
+    ss.save(lost, str(path))
+    assert main(["verify", str(path), "--json"]) != 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["initial_winning"] is False and doc["losing_initial"] == [0]
+    assert doc["nature"] == "random" and doc["semantics"] == {"almost_sure": "chance"}
 
 
 @pytest.mark.parametrize("mode", MODES)

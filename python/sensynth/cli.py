@@ -510,10 +510,15 @@ def _path_lines(game: Any, path: Any) -> list[str]:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .verify import verify
+    from .verify import VERIFY_SEMANTICS, nature_of, verify
 
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
+        if args.json:
+            cells, _ = _losing_initial(game, sol, scenario)
+            doc = {"initial_winning": False, "losing_initial": cells, "nature": nature_of(game)}
+            _print_json(doc | {"semantics": VERIFY_SEMANTICS})
+            return EXIT_NOT_WINNABLE
         return _not_winnable(args, game, sol, scenario, "nothing to verify")
     modes = ["paper", "rank", "greedy"] if args.mode == "all" else [args.mode]
     phase = _phase_factory(not args.json)
