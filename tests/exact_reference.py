@@ -7,6 +7,14 @@ sure winning; the belief-support fixpoint on configurations (q, K) for almost-su
 and two semantic checks of controllers (sure: no reachable stuck configuration and no
 reachable cycle avoiding F; almost sure: no reachable set where the environment can avoid F
 forever). Small games only.
+
+Random states (owner 3, a 2½-player game) take each of their moves with a positive
+probability; only the support matters here. Sure winning reads them as the environment's
+(an adversary); almost-sure winning under POMDP semantics reads them as chance: in the
+belief-support fixpoint a random knowledge set is unsafe when any outcome is (like the
+environment's) and a random configuration joins the positive attractor when *some*
+successor is in it; in the closed-loop check a random configuration keeps every branch, like
+the system's randomisation.
 """
 
 from __future__ import annotations
@@ -20,8 +28,9 @@ Move = tuple[str, object]  # ("sense", sensor index) or ("act", action name)
 
 @dataclass
 class ExactRefGame:
-    """owner[q] in {1, 2}; succ[q] = {action: dst}; sensors = [(truth set, enabled set or
-    None for everywhere)]."""
+    """owner[q] in {1, 2, 3} (3: random, moving to each successor with positive
+    probability); succ[q] = {action: dst}; sensors = [(truth set, enabled set or None for
+    everywhere)]."""
 
     owner: list[int]
     succ: list[dict[str, int]]
@@ -173,8 +182,9 @@ def almost_sure_region(g: ExactRefGame, sensing: bool) -> tuple[set[Knowledge], 
             for k in list(w):
                 ok = [(m, outs) for m, outs in graph[k] if all(a in w for a in outs)]
                 allowed[k] = ok
+                # Environment and random sets alike: every outcome occurs.
                 if (g.owner[min(k)] == 1 and not ok) or (
-                    g.owner[min(k)] == 2 and len(ok) < len(graph[k])
+                    g.owner[min(k)] != 1 and len(ok) < len(graph[k])
                 ):
                     w.discard(k)
                     changed = True
@@ -196,7 +206,10 @@ def almost_sure_region(g: ExactRefGame, sensing: bool) -> tuple[set[Knowledge], 
                     else:
                         m, outs = graph[k][0]
                         succ = config_successors(g, q, k, None, outs)
-                        join = bool(succ) and all(c in x for c in succ)
+                        if g.owner[q] == 3:  # nature takes each successor with p > 0
+                            join = any(c in x for c in succ)
+                        else:
+                            join = bool(succ) and all(c in x for c in succ)
                     if join:
                         x.add((q, k))
                         grown = True
@@ -282,8 +295,8 @@ def check_almost_sure_controller(
 ) -> str | None:
     """The closed loop of a randomised controller as a Markov decision process of the
     environment: None if no losing stop is reachable and the environment has no reachable
-    set where it can stay forever outside F (system branches all inside, an environment
-    branch inside)."""
+    set where it can stay forever outside F (system and random branches all inside, an
+    environment branch inside)."""
     start = [(q, k) for k in initial_sets(g) for q in k]
     succ: dict[tuple, list[tuple]] = {}
     todo = list(start)
@@ -313,7 +326,7 @@ def check_almost_sure_controller(
         changed = False
         for c in list(trap):
             inside = [d in trap for d in succ[c]]
-            keep = all(inside) if g.owner[c[0]] == 1 else any(inside)
+            keep = any(inside) if g.owner[c[0]] == 2 else all(inside)
             if not keep:
                 trap.discard(c)
                 changed = True

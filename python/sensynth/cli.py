@@ -783,8 +783,15 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     if r.sensing:
         how = "with sensing " + ("as observation" if r.sensing_reduced else "as moves")
     _say(con, f"exact partial-information solution of {args.model} ({how}, {r.mode})")
+    if r.nature == "random":
+        readings = {"adversarial": "as adversarial", "chance": "by chance"}
+        said = ", ".join(f"{readings[v]} for {k.replace('_', '-')}" for k, v in r.semantics.items())
+        _say(con, f"random states: {said}")
     t = Table(show_header=False)
-    t.add_row("winning with complete information", _fmt(sol.initial_winning))
+    complete_info = "winning with complete information"
+    if r.nature == "random":
+        complete_info += " (almost sure)"
+    t.add_row(complete_info, _fmt(sol.initial_winning))
     t.add_row("sure (deterministic, observation-based)", _fmt(r.sure))
     implied = " (implied by sure)" if r.almost_sure_implied else ""
     t.add_row("almost sure (randomised, observation-based)", _fmt(r.almost_sure) + implied)

@@ -25,13 +25,24 @@ sets), where sensor availability is constant on the refined observations
 
 Each comes with a finite controller (:class:`ExactController`); :func:`simulate_exact`
 runs one against the uniform environment. See docs/exact.md for the algorithms and proofs.
+
+Random states (owner 3, a 2½-player game) are read differently by the two questions. Sure
+winning reads them as the environment's: an adversary (the answer is that of
+``game.adversarial()``). Almost-sure winning reads them as chance, under POMDP semantics:
+nature takes each successor with a positive probability, so in the belief-support fixpoint a
+random knowledge set is safe only when all its outcomes are, and a random configuration
+joins the positive attractor as soon as one successor does; the environment stays an
+adversary. Every :class:`ExactResult` says so: ``nature`` is ``"random"`` when the game has
+random states (``"none"`` otherwise) and ``semantics`` maps each verdict it was asked for to
+how random states are read in it, ``"adversarial"`` (``sure``) or ``"chance"``
+(``almost_sure``); docs/exact.md, "Random states".
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -52,6 +63,9 @@ DEFAULT_MAX_CONFIGURATIONS: int = _core.DEFAULT_MAX_CONFIGURATIONS
 DEFAULT_MAX_ANTICHAIN: int = _core.DEFAULT_MAX_ANTICHAIN
 OBJECTIVES = ("sure", "almost-sure", "both")
 MODES = ("antichain", "explicit")
+#: How each verdict reads random states: sure winning as an adversary, almost-sure winning
+#: as chance (POMDP semantics).
+SEMANTICS: dict[str, str] = {"sure": "adversarial", "almost_sure": "chance"}
 
 #: ``progress(phase, sets, largest_antichain, seconds)``; return False to stop.
 ProgressCallback = Callable[[str, int, int, float], "bool | None"]
@@ -135,9 +149,21 @@ class ExactController:
         return f"ExactController({self.kind}, sensing={self.sensing})"
 
 
+def semantics_of(objective: str) -> dict[str, str]:
+    """The verdicts of ``objective`` and how each reads random states (:data:`SEMANTICS`)."""
+    keys = {"sure": ["sure"], "almost-sure": ["almost_sure"]}.get(objective, list(SEMANTICS))
+    return {k: SEMANTICS[k] for k in keys}
+
+
 @dataclass(frozen=True)
 class ExactResult:
-    """The verdicts of :func:`solve_exact` (None: not computed, or incomplete)."""
+    """The verdicts of :func:`solve_exact` (None: not computed, or incomplete).
+
+    ``nature`` is ``"random"`` when the game has random states, else ``"none"``;
+    ``semantics`` maps each verdict asked for (``sure``, ``almost_sure``) to how random
+    states are read in it: ``"adversarial"`` (sure: as the environment's) or ``"chance"``
+    (almost sure: each successor with a positive probability).
+    """
 
     sure: bool | None
     almost_sure: bool | None
@@ -153,6 +179,8 @@ class ExactResult:
     sensing_reduced: bool
     sure_controller: ExactController | None
     almost_sure_controller: ExactController | None
+    nature: str = "none"
+    semantics: dict[str, str] = field(default_factory=lambda: dict(SEMANTICS))
 
     @property
     def controller(self) -> ExactController | None:
@@ -181,8 +209,10 @@ def solve_exact(
 ) -> ExactResult:
     """Decide sure and/or almost-sure winning under partial observation (see module docs).
 
-    Past a budget the result has ``complete=False`` and the unfinished verdicts are None.
-    With ``objective="both"`` a sure win also answers almost-sure (``almost_sure_implied``).
+    Random states are adversarial for ``sure`` and chance for ``almost_sure`` (the result's
+    ``nature`` and ``semantics`` say so). Past a budget the result has ``complete=False``
+    and the unfinished verdicts are None. With ``objective="both"`` a sure win also answers
+    almost-sure (``almost_sure_implied``).
     ``sensing_reduction=False`` keeps sensing as moves of the knowledge game (the unreduced
     construction, for comparison).
     """
@@ -236,6 +266,8 @@ def solve_exact(
         sensing_reduced=bool(r.sensing_reduced),
         sure_controller=None if sc is None else ExactController(game, sc),
         almost_sure_controller=None if ac is None else ExactController(game, ac),
+        nature="random" if game.has_random else "none",
+        semantics=semantics_of(objective),
     )
 
 
@@ -261,10 +293,11 @@ def simulate_exact(
     """Run an exact controller against the uniform environment for ``steps`` steps.
 
     The run is simulated in the core; the same seed gives the same run. The initial state is
-    drawn uniformly among the initial states. A step is one sensing action, one physical
-    action or one environment move, as in :func:`sensynth.simulate`; the controller picks
-    uniformly among its choices. Returns totals and figures per 1000 steps comparable with
-    ``simulate(...).summary()`` (``f_visits`` counts moves landing in F).
+    drawn uniformly among the initial states; a random state moves by its probabilities. A
+    step is one sensing action, one physical action or one environment (or random) move, as
+    in :func:`sensynth.simulate`; the controller picks uniformly among its choices. Returns
+    totals and figures per 1000 steps comparable with ``simulate(...).summary()``
+    (``f_visits`` counts moves landing in F).
     """
     ctrl = controller_of(game, controller, "simulate_exact()")
     natural(steps, "simulate_exact()", "steps")
