@@ -1,5 +1,5 @@
 //! End components of the closed loop's Markov decision process (environment choices
-//! against the system's randomisation), for the almost-sure check.
+//! against the system's randomisation and nature's moves), for the almost-sure check.
 
 use super::explore::Kind;
 

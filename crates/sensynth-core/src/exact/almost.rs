@@ -18,7 +18,11 @@
 //! with probability at least p > 0 within |X| steps from every configuration, so F is
 //! visited infinitely often almost surely. Conversely the knowledge sets reached with
 //! positive probability under any almost-sure winning strategy form a post-fixpoint, so the
-//! greatest fixpoint is exact (docs/exact.md). Exponential in the worst case (the reachable
+//! greatest fixpoint is exact (docs/exact.md; with random states every configuration (q, K)
+//! of such a set is still reached with positive probability, nature's moves having positive
+//! probabilities, and outside the positive attractor the environment keeps the play outside
+//! it surely, nature having no successor in it). F need not be observable: X₀ reads the true
+//! state q of a configuration, not K, so no breakpoint is needed. Exponential in the worst case (the reachable
 //! knowledge sets); each round is linear in the configuration graph (worklists with counters).
 
 use super::knowledge::{KnowledgeGame, Move};

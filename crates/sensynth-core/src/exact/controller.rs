@@ -78,7 +78,7 @@ pub fn step(
     match (owner, mv) {
         (Player::Environment | Player::Random, Some(_)) => {
             return Err(Error::invalid(
-                "step(): the knowledge set holds environment states: not the system's turn",
+                "step(): the knowledge set holds non-system states: not the system's turn",
             ))
         }
         (Player::System, None) => {

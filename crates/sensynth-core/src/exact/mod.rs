@@ -13,6 +13,11 @@
 //!   (LMCS 2007) on the reachable knowledge sets; uniform play over the allowed moves of a
 //!   knowledge set suffices.
 //!
+//! Random states (2½-player games) are read as an adversary by the sure solvers (the answer
+//! of [`Game::adversarial`]) and as chance by the almost-sure solver (POMDP semantics:
+//! nature takes each successor with a positive probability; the environment stays an
+//! adversary).
+//!
 //! Each yields a finite controller ([`controller`]). Budgets (sets, antichain size, time)
 //! end a run as incomplete, never as a hang; a progress callback is called about every
 //! 200 ms.
@@ -340,6 +345,11 @@ mod tests {
     /// Environment states 0 and 1 in one observation, F = {0}; 0 → 1, 1 → 0 and, with
     /// `stay`, 1 → 1.
     fn hidden_f(stay: bool) -> Arc<Game> {
+        hidden_f_of(Player::Environment, stay)
+    }
+
+    /// [`hidden_f`] with both states owned by `who`.
+    fn hidden_f_of(who: Player, stay: bool) -> Arc<Game> {
         let (mut src, mut act, mut dst) = (vec![0, 1], vec![0, 0], vec![1, 0]);
         if stay {
             src.push(1);
@@ -347,7 +357,7 @@ mod tests {
             dst.push(1);
         }
         let tg = TurnGraph::new(
-            vec![Player::Environment; 2],
+            vec![who; 2],
             vec![0, 0],
             &[0, 1],
             &src,
@@ -385,6 +395,18 @@ mod tests {
     fn a_knowledge_set_touching_f_is_not_a_visit() {
         assert_eq!(verdicts(&hidden_f(true)), vec![Some(false); 3]);
         assert_eq!(verdicts(&hidden_f(false)), vec![Some(true); 3]);
+    }
+
+    #[test]
+    fn nature_is_an_adversary_for_sure_winning_and_chance_for_almost_sure() {
+        // Nature at 1 moves back to 0 or stays: an adversary stays forever, nature leaves
+        // with probability 1.
+        let g = hidden_f_of(Player::Random, true);
+        assert_eq!(verdicts(&g), vec![Some(false), Some(false), Some(true)]);
+        assert_eq!(verdicts(&Arc::new(g.adversarial())), vec![Some(false); 3]);
+        let both = solve_exact(&g, &Options::default(), None).unwrap();
+        assert_eq!((both.sure, both.almost_sure), (Some(false), Some(true)));
+        assert!(!both.almost_sure_implied);
     }
 
     #[test]

@@ -7,9 +7,14 @@
 //! randomises uniformly over its choices (a sure controller's choices all win; an almost-sure
 //! controller's are Allow(K, W*)): one *random* branch per choice — a sensing action's branch
 //! is the answer of the true state, a physical action's the successor of q. At an environment
-//! configuration one *adversarial* branch per move. A configuration where the controller has
-//! no choice is a dead end (a losing stop). The task holds almost surely iff no losing stop
-//! and no end component avoiding F is reachable (as for the composite controller).
+//! configuration one *adversarial* branch per move; at a random state's configuration one
+//! *random* branch per move (nature takes each with a positive probability, so an end
+//! component keeps them all, as it keeps the controller's). A configuration where the
+//! controller has no choice is a dead end (a losing stop). The task holds almost surely iff
+//! no losing stop and no end component avoiding F is reachable (as for the composite
+//! controller): almost-sure satisfaction over the controller's and nature's randomisation
+//! against every environment, whichever controller is verified (a sure controller, solved
+//! with nature read as an adversary, passes a fortiori).
 
 use super::controller::{AlmostSureController, SureController};
 use super::knowledge::Move;
@@ -294,7 +299,8 @@ pub struct ExactRun {
 
 /// Run an exact controller for `steps` steps against the uniform environment: the initial
 /// state uniformly among the initial states, the controller uniformly among its choices,
-/// the environment uniformly among the enabled moves, all from `seed`.
+/// the environment uniformly among the enabled moves, a random state by its probabilities
+/// ([`crate::sim::random_move`]), all from `seed`.
 pub fn simulate_exact(strategy: ExactStrategy<'_>, steps: u64, seed: u64) -> Result<ExactRun> {
     let game = strategy.game().clone();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
