@@ -157,6 +157,7 @@ class Loop:
     succ: list[list[tuple[Step, int]]]
     losing_initial: list[int]
     initial: list[int]
+    depth: list[int]
 
     def follow(self, initial_state: int, steps: list[Step]) -> int:
         c = next(i for i in self.initial if self.configs[i][0] == initial_state)
@@ -202,6 +203,7 @@ def explore(case: StochCase, game: ss.Game, planner: ss.Planner) -> Loop:
             index[(q0, b0)] = len(configs)
             configs.append((q0, b0))
     initial = list(range(len(configs)))
+    depth = [0] * len(configs)
     kind: list[str] = []
     dead_end: list[bool] = []
     succ: list[list[tuple[Step, int]]] = []
@@ -247,10 +249,11 @@ def explore(case: StochCase, game: ss.Game, planner: ss.Planner) -> Loop:
             if (t, b2) not in index:
                 index[(t, b2)] = len(configs)
                 configs.append((t, b2))
+                depth.append(depth[c] + 1)
             out.append((step, index[(t, b2)]))
         succ.append(out)
         c += 1
-    return Loop(configs, kind, dead_end, succ, losing_initial, initial)
+    return Loop(configs, kind, dead_end, succ, losing_initial, initial, depth)
 
 
 def _reach(chain: dict[int, list[int]], roots: list[int]) -> set[int]:
@@ -321,6 +324,15 @@ def check(case: StochCase, game: ss.Game, sol: ss.Solution, mode: str, budget: i
     assert v.beliefs == len({b for _, b in loop.configs})
     assert v.losing_initial == loop.losing_initial
     assert v.dead_ends == sum(loop.dead_end)
+    # The counterexample: a shortest path to a dead end, that the planner replays.
+    assert (v.counterexample is None) == (not any(loop.dead_end))
+    if v.counterexample is not None:
+        cx = v.counterexample
+        end = loop.follow(cx.initial_state, steps_of(cx))
+        assert loop.dead_end[end] and sorted(loop.configs[end][1]) == cx.belief
+        assert len(cx.steps) == min(d for d, e in zip(loop.depth, loop.dead_end) if e)
+        if budget == ss.planner.DEFAULT_SENSING_BUDGET:  # replay() plans with the default
+            assert ss.replay(game, cx, solution=sol, mode=mode)
     if v.losing_loop is not None:
         # A path of the closed loop into configurations that avoid F forever (or a stop).
         end = loop.follow(v.losing_loop.initial_state, steps_of(v.losing_loop))
@@ -351,6 +363,7 @@ def check(case: StochCase, game: ss.Game, sol: ss.Solution, mode: str, budget: i
         loop.succ,
         loop.losing_initial,
         loop.initial,
+        loop.depth,
     )
     verdict = "almost sure" if want else f"not almost sure: {witness}"
     if any(case.owner[q] == 3 for q, _ in v.loop_configurations):
