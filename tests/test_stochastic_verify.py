@@ -171,7 +171,7 @@ def explore(case: StochCase, game: ss.Game, planner: ss.Planner) -> Loop:
     belief law: after a system action a, B' = Obs(q') ∩ {T(p, a) | p ∈ B}; after an
     environment or random move, B' = Obs(q') ∩ {T(p, σ) | p ∈ B, σ}; after sensing φ,
     B ∩ ⟦φ⟧ or B \\ ⟦φ⟧ as the true state answers)."""
-    win = set(np.flatnonzero(ss.solve(game).win).tolist())
+    win = set(np.flatnonzero(planner.solution.win).tolist())
     truth = {f"s{i}": set(t) for i, (t, _) in enumerate(case.sensors)}
     decisions: dict[frozenset[int], tuple[str, object]] = {}
 
