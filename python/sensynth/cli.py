@@ -556,10 +556,15 @@ def _path_lines(game: Any, path: Any) -> list[str]:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .verify import verify
+    from .verify import VERIFY_SEMANTICS, nature_of, verify
 
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
+        if args.json:
+            cells, _ = _losing_initial(game, sol, scenario)
+            doc = {"initial_winning": False, "losing_initial": cells, "nature": nature_of(game)}
+            _print_json(doc | {"semantics": VERIFY_SEMANTICS})
+            return EXIT_NOT_WINNABLE
         return _not_winnable(args, game, sol, scenario, "nothing to verify")
     modes = ["paper", "rank", "greedy"] if args.mode == "all" else [args.mode]
     phase = _phase_factory(not args.json)
@@ -575,6 +580,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
     con = _console()
     _say(con, f"closed-loop verification of {args.model}")
+    if game.has_random:
+        _say(con, "random states move by chance: almost sure over nature and the controller")
     t = Table()
     for col in ("mode", "configurations", "beliefs", "complete", "dead-end free", "almost sure"):
         t.add_column(col)
@@ -829,8 +836,15 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     if r.sensing:
         how = "with sensing " + ("as observation" if r.sensing_reduced else "as moves")
     _say(con, f"exact partial-information solution of {args.model} ({how}, {r.mode})")
+    if r.nature == "random":
+        readings = {"adversarial": "as adversarial", "chance": "by chance"}
+        said = ", ".join(f"{readings[v]} for {k.replace('_', '-')}" for k, v in r.semantics.items())
+        _say(con, f"random states: {said}")
     t = Table(show_header=False)
-    t.add_row("winning with complete information", _fmt(sol.initial_winning))
+    complete_info = "winning with complete information"
+    if r.nature == "random":
+        complete_info += " (almost sure)"
+    t.add_row(complete_info, _fmt(sol.initial_winning))
     t.add_row("sure (deterministic, observation-based)", _fmt(r.sure))
     implied = " (implied by sure)" if r.almost_sure_implied else ""
     t.add_row("almost sure (randomised, observation-based)", _fmt(r.almost_sure) + implied)
