@@ -136,7 +136,7 @@ def check_almost_sure(g: ExactRefGame, game: ss.Game, sensing: bool) -> bool:
     r = ss.solve_exact(game, sensing=sensing, objective="almost-sure", sensing_reduction=False)
     assert r.complete and r.sure is None and r.almost_sure is expected
     assert r.nature == ("random" if 3 in g.owner else "none")
-    assert r.semantics == {"almost_sure": "chance"}
+    assert r.nature_as == {"almost_sure": "chance"}
     ctrl = r.almost_sure_controller
     assert ctrl is not None
     w, allowed = almost_sure_region(g, sensing)
@@ -181,7 +181,7 @@ def test_sure_reads_nature_as_an_adversary(case, sensing):
             r = ss.solve_exact(game, sensing_reduction=reduction, **kw)
             a = ss.solve_exact(game.adversarial(), sensing_reduction=reduction, **kw)
             assert r.complete and r.sure is expected and a.sure is expected, (mode, reduction)
-            assert r.semantics == {"sure": "adversarial"}
+            assert r.nature_as == {"sure": "adversarial"}
             assert a.nature == "none"
             if expected:
                 ctrl = r.sure_controller
@@ -219,7 +219,7 @@ def test_consistency_laws(case):
         assert not almost[True] and not sure[True]
     both = ss.solve_exact(game, objective="both")
     assert both.sure is sure[True] and both.almost_sure is almost[True]
-    assert both.semantics == {"sure": "adversarial", "almost_sure": "chance"}
+    assert both.nature_as == {"sure": "adversarial", "almost_sure": "chance"}
 
 
 def test_seeded_games_match_both_references_and_nature_matters():
@@ -331,17 +331,17 @@ def test_semantics_fields(tmp_path, capsys):
     r = ss.solve_exact(game, objective="both")
     d = r.to_dict()
     assert d["nature"] == "random"
-    assert d["semantics"] == {"sure": "adversarial", "almost_sure": "chance"}
+    assert d["nature_as"] == {"sure": "adversarial", "almost_sure": "chance"}
     assert ss.solve_exact(game.adversarial()).nature == "none"
     path = tmp_path / "coin.json"
     ss.save(game, str(path))
     assert main(["exact", str(path), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["sure"] is False and doc["almost_sure"] is True
-    assert doc["nature"] == "random" and doc["semantics"] == d["semantics"]
+    assert doc["nature"] == "random" and doc["nature_as"] == d["nature_as"]
     assert main(["exact", str(path), "--json", "--objective", "almost-sure"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["semantics"] == {"almost_sure": "chance"}
+    assert doc["nature_as"] == {"almost_sure": "chance"}
     assert main(["exact", str(path)]) == 0
     out = capsys.readouterr().out
     assert "random states" in out and "adversarial" in out

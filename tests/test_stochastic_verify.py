@@ -441,7 +441,7 @@ def test_an_end_component_keeps_every_branch_of_a_random_state():
         g = nature_loop(3, p)
         v = ss.verify(g, ss.solve(g))
         assert v.complete and v.almost_sure is True and v.losing_loop is None
-        assert v.nature == "random" and v.semantics == {"almost_sure": "chance"}
+        assert v.nature == "random" and v.nature_as == {"almost_sure": "chance"}
     # The adversarial reading of the same game is lost with complete information already.
     assert not ss.solve(nature_loop(3).adversarial()).initial_winning
 
@@ -485,7 +485,7 @@ def test_semantics_field_without_random_states():
     v = ss.verify(g, ss.solve(g))
     assert v.almost_sure is True and v.nature == "none"
     d = v.to_dict()
-    assert d["nature"] == "none" and d["semantics"] == {"almost_sure": "chance"}
+    assert d["nature"] == "none" and d["nature_as"] == {"almost_sure": "chance"}
 
 
 def test_verify_cli_json_reports_the_semantics(tmp_path, capsys):
@@ -494,7 +494,7 @@ def test_verify_cli_json_reports_the_semantics(tmp_path, capsys):
     assert main(["verify", str(path), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["almost_sure"] is True
-    assert doc["nature"] == "random" and doc["semantics"] == {"almost_sure": "chance"}
+    assert doc["nature"] == "random" and doc["nature_as"] == {"almost_sure": "chance"}
     assert main(["verify", str(path)]) == 0
     out = capsys.readouterr().out
     assert "random states" in out
@@ -515,7 +515,7 @@ def test_verify_cli_json_reports_the_semantics(tmp_path, capsys):
     assert main(["verify", str(path), "--json"]) != 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["initial_winning"] is False and doc["losing_initial"] == [0]
-    assert doc["nature"] == "random" and doc["semantics"] == {"almost_sure": "chance"}
+    assert doc["nature"] == "random" and doc["nature_as"] == {"almost_sure": "chance"}
 
 
 @pytest.mark.parametrize("mode", MODES)

@@ -556,14 +556,14 @@ def _path_lines(game: Any, path: Any) -> list[str]:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .verify import VERIFY_SEMANTICS, nature_of, verify
+    from .verify import VERIFY_NATURE_AS, nature_of, verify
 
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
         if args.json:
             cells, _ = _losing_initial(game, sol, scenario)
             doc = {"initial_winning": False, "losing_initial": cells, "nature": nature_of(game)}
-            _print_json(doc | {"semantics": VERIFY_SEMANTICS})
+            _print_json(doc | {"nature_as": VERIFY_NATURE_AS})
             return EXIT_NOT_WINNABLE
         return _not_winnable(args, game, sol, scenario, "nothing to verify")
     modes = ["paper", "rank", "greedy"] if args.mode == "all" else [args.mode]
@@ -838,7 +838,7 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     _say(con, f"exact partial-information solution of {args.model} ({how}, {r.mode})")
     if r.nature == "random":
         readings = {"adversarial": "as adversarial", "chance": "by chance"}
-        said = ", ".join(f"{readings[v]} for {k.replace('_', '-')}" for k, v in r.semantics.items())
+        said = ", ".join(f"{readings[v]} for {k.replace('_', '-')}" for k, v in r.nature_as.items())
         _say(con, f"random states: {said}")
     t = Table(show_header=False)
     complete_info = "winning with complete information"

@@ -33,7 +33,7 @@ nature takes each successor with a positive probability, so in the belief-suppor
 random knowledge set is safe only when all its outcomes are, and a random configuration
 joins the positive attractor as soon as one successor does; the environment stays an
 adversary. Every :class:`ExactResult` says so: ``nature`` is ``"random"`` when the game has
-random states (``"none"`` otherwise) and ``semantics`` maps each verdict it was asked for to
+random states (``"none"`` otherwise) and ``nature_as`` maps each verdict it was asked for to
 how random states are read in it, ``"adversarial"`` (``sure``) or ``"chance"``
 (``almost_sure``); docs/exact.md, "Random states".
 """
@@ -65,7 +65,7 @@ OBJECTIVES = ("sure", "almost-sure", "both")
 MODES = ("antichain", "explicit")
 #: How each verdict reads random states: sure winning as an adversary, almost-sure winning
 #: as chance (POMDP semantics).
-SEMANTICS: dict[str, str] = {"sure": "adversarial", "almost_sure": "chance"}
+NATURE_AS: dict[str, str] = {"sure": "adversarial", "almost_sure": "chance"}
 
 #: ``progress(phase, sets, largest_antichain, seconds)``; return False to stop.
 ProgressCallback = Callable[[str, int, int, float], "bool | None"]
@@ -149,10 +149,10 @@ class ExactController:
         return f"ExactController({self.kind}, sensing={self.sensing})"
 
 
-def semantics_of(objective: str) -> dict[str, str]:
-    """The verdicts of ``objective`` and how each reads random states (:data:`SEMANTICS`)."""
-    keys = {"sure": ["sure"], "almost-sure": ["almost_sure"]}.get(objective, list(SEMANTICS))
-    return {k: SEMANTICS[k] for k in keys}
+def nature_as_of(objective: str) -> dict[str, str]:
+    """The verdicts of ``objective`` and how each reads random states (:data:`NATURE_AS`)."""
+    keys = {"sure": ["sure"], "almost-sure": ["almost_sure"]}.get(objective, list(NATURE_AS))
+    return {k: NATURE_AS[k] for k in keys}
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,7 @@ class ExactResult:
     """The verdicts of :func:`solve_exact` (None: not computed, or incomplete).
 
     ``nature`` is ``"random"`` when the game has random states, else ``"none"``;
-    ``semantics`` maps each verdict asked for (``sure``, ``almost_sure``) to how random
+    ``nature_as`` maps each verdict asked for (``sure``, ``almost_sure``) to how random
     states are read in it: ``"adversarial"`` (sure: as the environment's) or ``"chance"``
     (almost sure: each successor with a positive probability).
     """
@@ -180,7 +180,7 @@ class ExactResult:
     sure_controller: ExactController | None
     almost_sure_controller: ExactController | None
     nature: str = "none"
-    semantics: dict[str, str] = field(default_factory=lambda: dict(SEMANTICS))
+    nature_as: dict[str, str] = field(default_factory=lambda: dict(NATURE_AS))
 
     @property
     def controller(self) -> ExactController | None:
@@ -210,7 +210,7 @@ def solve_exact(
     """Decide sure and/or almost-sure winning under partial observation (see module docs).
 
     Random states are adversarial for ``sure`` and chance for ``almost_sure`` (the result's
-    ``nature`` and ``semantics`` say so). Past a budget the result has ``complete=False``
+    ``nature`` and ``nature_as`` say so). Past a budget the result has ``complete=False``
     and the unfinished verdicts are None. With ``objective="both"`` a sure win also answers
     almost-sure (``almost_sure_implied``).
     ``sensing_reduction=False`` keeps sensing as moves of the knowledge game (the unreduced
@@ -267,7 +267,7 @@ def solve_exact(
         sure_controller=None if sc is None else ExactController(game, sc),
         almost_sure_controller=None if ac is None else ExactController(game, ac),
         nature="random" if game.has_random else "none",
-        semantics=semantics_of(objective),
+        nature_as=nature_as_of(objective),
     )
 
 

@@ -12,7 +12,7 @@ controller's randomisation: an end component keeps every branch of a random conf
 inside, so the verdict is almost-sure satisfaction over nature's and the controller's coins,
 against every behaviour of the (adversarial) environment. Every :class:`Verification` says so:
 ``nature`` is ``"random"`` when the game has random states (``"none"`` otherwise) and
-``semantics`` maps its verdict to how random states are read in it, ``{"almost_sure":
+``nature_as`` maps its verdict to how random states are read in it, ``{"almost_sure":
 "chance"}`` (docs/exact.md, "Random states").
 
 :func:`design_sensors` drops sensors greedily (most expensive first) while the closed loop
@@ -63,7 +63,7 @@ class ClosedLoopPath:
 
 
 #: How :func:`verify` reads random states in its verdict (the same for every game).
-VERIFY_SEMANTICS: dict[str, str] = {"almost_sure": "chance"}
+VERIFY_NATURE_AS: dict[str, str] = {"almost_sure": "chance"}
 
 
 def nature_of(game: Game) -> str:
@@ -76,7 +76,7 @@ class Verification:
     """The verdict of :func:`verify` (see the module docstring).
 
     ``nature`` is ``"random"`` when the game has random states, else ``"none"``;
-    ``semantics`` maps the verdict ``almost_sure`` to how random states are read in it:
+    ``nature_as`` maps the verdict ``almost_sure`` to how random states are read in it:
     ``"chance"`` (each successor with its positive probability; the environment stays an
     adversary).
     """
@@ -93,7 +93,7 @@ class Verification:
     losing_loop: ClosedLoopPath | None = None
     loop_configurations: list[tuple[int, list[int]]] = field(default_factory=list)
     nature: str = "none"
-    semantics: dict[str, str] = field(default_factory=lambda: dict(VERIFY_SEMANTICS))
+    nature_as: dict[str, str] = field(default_factory=lambda: dict(VERIFY_NATURE_AS))
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
