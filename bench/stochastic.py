@@ -230,6 +230,25 @@ def main() -> int:
         print(json.dumps(row), flush=True)
     block = report(rows, prows, time.perf_counter() - t0)
     splice(out, block)
+    if rows and not args.cases and args.out is None:
+        # The figure of docs/stochastic.md belongs to the full run.
+        from sensynth.plot import plot_scaling
+
+        plot_scaling(
+            [
+                {
+                    "edges": r["edges"],
+                    "build": r["build_s"]["median"],
+                    "solve, 2½-player": r["solve_s"]["median"],
+                    "solve, read adversarially": r["adversarial_solve_s"]["median"],
+                }
+                for r in rows
+            ],
+            ROOT / "docs" / "img" / "stochastic.png",
+            x="edges",
+            ys=["build", "solve, 2½-player", "solve, read adversarially"],
+            title="random-Wumpus products: build and solve time",
+        )
     print(block)
     return 0
 
