@@ -54,19 +54,35 @@ def spread(xs: list[float]) -> dict[str, float]:
     return {"median": statistics.median(xs), "min": min(xs), "max": max(xs)}
 
 
+def alone_case(name: str, repeat: int) -> dict[str, Any]:
+    """The random-Wumpus game alone: build, solve and peak memory (nothing else built)."""
+    import sensynth as ss
+
+    params, _ = CASES[name]
+    builds, solves = [], []
+    for _ in range(1 if params["size"] >= 64 else repeat):
+        t = time.perf_counter()
+        game = scenario(params, "random").game()
+        builds.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        sol = ss.solve(game)
+        solves.append(time.perf_counter() - t)
+        del sol
+    return {
+        "build_s": spread(builds),
+        "alone_solve_s": spread(solves),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
 def solve_case(name: str, repeat: int) -> dict[str, Any]:
+    """The same game solved as a 2½-player game and read adversarially, alternating."""
     import numpy as np
 
     import sensynth as ss
 
     params, _ = CASES[name]
-    builds, games = [], []
-    for _ in range(1 if params["size"] >= 64 else repeat):
-        t = time.perf_counter()
-        game = scenario(params, "random").game()
-        builds.append(time.perf_counter() - t)
-        games = [game]
-    game = games[0]
+    game = scenario(params, "random").game()
     adv = game.adversarial()
     rand_s, adv_s = [], []
     sol = sol_adv = None
@@ -84,7 +100,6 @@ def solve_case(name: str, repeat: int) -> dict[str, Any]:
         "states": game.num_states,
         "edges": game.num_edges,
         "random_states": int(np.count_nonzero(game.owner == 3)),
-        "build_s": spread(builds),
         "solve_s": spread(rand_s),
         "adversarial_solve_s": spread(adv_s),
         "ratio": statistics.median(rand_s) / statistics.median(adv_s),
@@ -94,7 +109,6 @@ def solve_case(name: str, repeat: int) -> dict[str, Any]:
         "adversarial_initial_winning": sol_adv.initial_winning,
         "sure_in_almost_sure": bool(np.all(win[win_adv])),
         "semantics": sol.semantics,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
 
 
@@ -147,19 +161,28 @@ def report(rows: list[dict[str, Any]], prows: list[dict[str, Any]], elapsed: flo
         "to the win64 size built and solved ≤ 5 s within 2 GiB; decisions within 2× of the "
         "adversarial game's.",
         "",
-        "| case | states | edges | build (s) | solve 2½ (s) | solve adversarial (s) | ratio "
-        "| Win₁ 2½ | Win₁ adv. | q₀ wins 2½ / adv. | build + solve ≤ 5 s | peak MB |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "The ratio columns come from one process that solves the game and its adversarial "
+        "reading in turn; build, solve alone and peak memory from another that builds and "
+        "solves the 2½-player game only.",
+        "",
+        "| case | states | edges | solve 2½ (s) | solve adversarial (s) | ratio ≤ 2 "
+        "| Win₁ 2½ | Win₁ adv. | q₀ wins 2½ / adv. | build (s) | solve alone (s) "
+        "| build + solve ≤ 5 s | peak MB ≤ 2048 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        total = r["build_s"]["median"] + r["solve_s"]["median"]
+        total = r["build_s"]["median"] + r["alone_solve_s"]["median"]
+        mb = r["peak_rss_mb"]
         lines.append(
-            f"| {r['case']} | {r['states']:,} | {r['edges']:,} | {fmt(r['build_s'])} "
-            f"| {fmt(r['solve_s'])} | {fmt(r['adversarial_solve_s'])} | {r['ratio']:.2f} "
+            f"| {r['case']} | {r['states']:,} | {r['edges']:,} "
+            f"| {fmt(r['solve_s'])} | {fmt(r['adversarial_solve_s'])} "
+            f"| {'yes' if r['ratio'] <= 2 else 'no'} ({r['ratio']:.2f}) "
             f"| {100 * r['win_fraction']:.1f}% | {100 * r['adversarial_win_fraction']:.1f}% "
             f"| {'yes' if r['initial_winning'] else 'no'} / "
             f"{'yes' if r['adversarial_initial_winning'] else 'no'} "
-            f"| {'yes' if total <= 5 else 'no'} ({total:.2f}) | {r['peak_rss_mb']:.0f} |"
+            f"| {fmt(r['build_s'])} | {fmt(r['alone_solve_s'])} "
+            f"| {'yes' if total <= 5 else 'no'} ({total:.2f}) "
+            f"| {'yes' if mb <= 2048 else 'no'} ({mb:.0f}) |"
         )
     if prows:
         lines += [
@@ -201,7 +224,11 @@ def main() -> int:
     ap.add_argument("--cases", nargs="*", help=f"known: {', '.join([*CASES, *PLANNERS])}")
     ap.add_argument("--out", default=None)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--alone-worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.alone_worker:
+        print(json.dumps(alone_case(args.alone_worker, args.repeat)))
+        return 0
     if args.worker:
         fn = solve_case if args.worker in CASES else planner_case
         print(json.dumps(fn(args.worker, args.repeat)))
@@ -226,6 +253,16 @@ def main() -> int:
             print(p.stderr, file=sys.stderr)
             return 1
         row = json.loads(p.stdout.strip().splitlines()[-1])
+        if n in CASES:
+            a = subprocess.run(
+                [sys.executable, __file__, "--alone-worker", n, "--repeat", str(args.repeat)],
+                capture_output=True,
+                text=True,
+            )
+            if a.returncode != 0:
+                print(a.stderr, file=sys.stderr)
+                return 1
+            row.update(json.loads(a.stdout.strip().splitlines()[-1]))
         (rows if n in CASES else prows).append(row)
         print(json.dumps(row), flush=True)
     block = report(rows, prows, time.perf_counter() - t0)
@@ -239,7 +276,7 @@ def main() -> int:
                 {
                     "edges": r["edges"],
                     "build": r["build_s"]["median"],
-                    "solve, 2½-player": r["solve_s"]["median"],
+                    "solve, 2½-player": r["alone_solve_s"]["median"],
                     "solve, read adversarially": r["adversarial_solve_s"]["median"],
                 }
                 for r in rows

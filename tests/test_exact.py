@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -22,6 +21,7 @@ from exact_reference import (
 )
 from sensynth.cli import main
 from sensynth.gridworld import Scenario
+from strategies import explicit_game
 
 SYS_ACTIONS = ["a", "b", "c"]
 ENV_ACTIONS = ["x", "y", "z"]
@@ -79,32 +79,8 @@ def games() -> st.SearchStrategy[ExactRefGame]:
 
 
 def to_game(g: ExactRefGame) -> ss.Game:
-    src, act, dst = [], [], []
-    for q, s in enumerate(g.succ):
-        for a, t in s.items():
-            src.append(q)
-            act.append(a)
-            dst.append(t)
-    sensors = [
-        ss.Sensor(
-            f"s{i}",
-            np.array(sorted(truth), dtype=np.int64),
-            None if enabled is None else np.array(sorted(enabled), dtype=np.int64),
-        )
-        for i, (truth, enabled) in enumerate(g.sensors)
-    ]
-    return ss.Game.explicit(
-        owner=np.array(g.owner),
-        accepting=np.array([q in g.accepting for q in range(g.n)]),
-        src=np.array(src, dtype=np.int64),
-        action=np.array(act, dtype=object),
-        dst=np.array(dst, dtype=np.int64),
-        sys_actions=SYS_ACTIONS,
-        env_actions=ENV_ACTIONS,
-        initial=np.array(g.initial),
-        obs=np.array(g.obs),
-        sensors=sensors,
-        doomed=np.array([q in g.doomed for q in range(g.n)]),
+    return explicit_game(
+        g.owner, g.succ, g.accepting, g.initial, obs=g.obs, sensors=g.sensors, doomed=g.doomed
     )
 
 

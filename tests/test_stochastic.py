@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 import sensynth as ss
 from stochastic_reference import StochGame, almost_sure_win, sure_win, wins_with
+from strategies import explicit_game
 
 SYS, ENV = ["a", "b", "c"], ["x", "y", "z"]
 
@@ -45,38 +46,18 @@ def stoch_games(draw, max_states: int = 7, max_combinations: int = 256) -> Stoch
     return StochGame(owner, succ, accepting, initial, doomed)
 
 
-def probabilities(g: StochGame, seed: int) -> list[float]:
-    """Random non-uniform probabilities for the random states' moves (NaN elsewhere)."""
+def probabilities(g: StochGame, seed: int) -> list[dict[str, float] | None]:
+    """Random non-uniform probabilities for the random states' moves."""
     rng = np.random.default_rng(seed)
-    out: list[float] = []
+    out: list[dict[str, float] | None] = []
     for q, s in enumerate(g.succ):
-        if g.owner[q] == 3:
-            w = rng.uniform(0.05, 1.0, len(s))
-            out.extend((w / w.sum()).tolist())
-        else:
-            out.extend([math.nan] * len(s))
+        w = rng.uniform(0.05, 1.0, len(s))
+        out.append(dict(zip(s, (w / w.sum()).tolist())) if g.owner[q] == 3 else None)
     return out
 
 
-def to_game(g: StochGame, prob: list[float] | None = None) -> ss.Game:
-    src, act, dst = [], [], []
-    for q, s in enumerate(g.succ):
-        for a, t in s.items():
-            src.append(q)
-            act.append(a)
-            dst.append(t)
-    return ss.Game.explicit(
-        owner=np.array(g.owner),
-        accepting=np.array([q in g.accepting for q in range(g.n)]),
-        src=np.array(src, dtype=np.int64),
-        action=np.array(act, dtype=object),
-        dst=np.array(dst, dtype=np.int64),
-        sys_actions=SYS,
-        env_actions=ENV,
-        initial=np.array(g.initial),
-        doomed=np.array([q in g.doomed for q in range(g.n)]),
-        prob=prob,
-    )
+def to_game(g: StochGame, prob: list[dict[str, float] | None] | None = None) -> ss.Game:
+    return explicit_game(g.owner, g.succ, g.accepting, g.initial, doomed=g.doomed, prob=prob)
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -139,7 +120,7 @@ def test_probabilities_are_kept_normalised_and_uniform_by_default():
     uni = to_game(g)
     assert uni.prob[1:4] == pytest.approx([1 / 3] * 3)
     assert uni.prob[0] == 0 and uni.prob[4:].sum() == 0
-    p = [math.nan, 0.2, 0.3, 0.5 + 1e-9, math.nan, math.nan]
+    p = [None, {"x": 0.2, "y": 0.3, "z": 0.5 + 1e-9}, None, None]
     game = to_game(g, p)
     assert game.prob[1:4].sum() == pytest.approx(1.0, abs=1e-15)
     assert game.prob[1:4] == pytest.approx([0.2, 0.3, 0.5])
@@ -148,7 +129,7 @@ def test_probabilities_are_kept_normalised_and_uniform_by_default():
 def test_save_and_load_keep_random_states_and_probabilities(tmp_path):
     g = StochGame([1, 3, 1, 3], [{"a": 1}, {"x": 2, "y": 3}, {"a": 0}, {"x": 0, "y": 2}],
                   {2}, [0])
-    game = to_game(g, [math.nan, 0.25, 0.75, math.nan, math.nan, math.nan])
+    game = to_game(g, [None, {"x": 0.25, "y": 0.75}, None, None])
     path = tmp_path / "g.json"
     ss.save(game, path)
     doc = json.loads(path.read_text())
@@ -163,12 +144,12 @@ def test_save_and_load_keep_random_states_and_probabilities(tmp_path):
 
 
 BAD = [
-    ("not positive", [math.nan, 0.0, 1.0, math.nan], "must be positive"),
-    ("negative", [math.nan, -0.5, 1.5, math.nan], "must be positive"),
-    ("infinite", [math.nan, math.inf, 0.5, math.nan], "must be positive and finite"),
-    ("does not sum", [math.nan, 0.5, 0.4, math.nan], "sum to 0.9, not 1"),
-    ("on a system state", [0.5, 0.5, 0.5, math.nan], "system state 0: only random states"),
-    ("some only", [math.nan, 0.5, math.nan, math.nan], "given for 1 of its 2 moves"),
+    ("not positive", [None, {"x": 0.0, "y": 1.0}, None], "must be positive"),
+    ("negative", [None, {"x": -0.5, "y": 1.5}, None], "must be positive"),
+    ("infinite", [None, {"x": math.inf, "y": 0.5}, None], "must be positive and finite"),
+    ("does not sum", [None, {"x": 0.5, "y": 0.4}, None], "sum to 0.9, not 1"),
+    ("on a system state", [{"a": 0.5}, {"x": 0.5, "y": 0.5}, None], "system state 0: only random states"),
+    ("some only", [None, {"x": 0.5}, None], "given for 1 of its 2 moves"),
 ]
 
 
@@ -204,7 +185,7 @@ def test_bad_probabilities_in_a_file_name_the_file_and_the_transition(tmp_path):
 def test_random_states_move_by_their_probabilities_in_simulation():
     # 0 (system) -> 1 (nature: to 2 with 0.9, to 3 with 0.1) -> back to 0.
     g = StochGame([1, 3, 1, 1], [{"a": 1}, {"x": 2, "y": 3}, {"a": 0}, {"a": 0}], {2, 3}, [0])
-    game = to_game(g, [math.nan, 0.9, 0.1, math.nan, math.nan])
+    game = to_game(g, [None, {"x": 0.9, "y": 0.1}, None, None])
     sol = ss.solve(game)
     t = ss.simulate(game, sol, steps=4000, seed=3)
     states = np.asarray(t.state)

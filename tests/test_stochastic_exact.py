@@ -31,6 +31,7 @@ from exact_reference import (
 )
 from sensynth.cli import main
 from stochastic_exact_reference import TooManyStrategies, almost_sure_by_strategies
+from strategies import explicit_game
 
 SYS_ACTIONS = ["a", "b", "c"]
 ENV_ACTIONS = ["x", "y", "z"]
@@ -77,35 +78,9 @@ def random_game(
 
 
 def to_game(g: ExactRefGame, prob: list[dict[str, float] | None] | None = None) -> ss.Game:
-    src, act, dst, p = [], [], [], []
-    for q, s in enumerate(g.succ):
-        for a, t in s.items():
-            src.append(q)
-            act.append(a)
-            dst.append(t)
-            pq = None if prob is None else prob[q]
-            p.append(np.nan if pq is None else pq[a])
-    sensors = [
-        ss.Sensor(
-            f"s{i}",
-            np.array(sorted(truth), dtype=np.int64),
-            None if enabled is None else np.array(sorted(enabled), dtype=np.int64),
-        )
-        for i, (truth, enabled) in enumerate(g.sensors)
-    ]
-    return ss.Game.explicit(
-        owner=np.array(g.owner),
-        accepting=np.array([q in g.accepting for q in range(g.n)]),
-        src=np.array(src, dtype=np.int64),
-        action=np.array(act, dtype=object),
-        dst=np.array(dst, dtype=np.int64),
-        sys_actions=SYS_ACTIONS,
-        env_actions=ENV_ACTIONS,
-        initial=np.array(g.initial),
-        obs=np.array(g.obs),
-        sensors=sensors,
-        doomed=np.array([q in g.doomed for q in range(g.n)]),
-        prob=np.array(p, dtype=np.float64),
+    return explicit_game(
+        g.owner, g.succ, g.accepting, g.initial, obs=g.obs, sensors=g.sensors, doomed=g.doomed,
+        prob=[None] * g.n if prob is None else prob,
     )
 
 

@@ -30,6 +30,7 @@ import sensynth as ss
 from sensynth.cli import main
 from sensynth.errors import BudgetError
 from sensynth.verify import ClosedLoopPath
+from strategies import explicit_game
 
 SYS_ACTIONS = ["a", "b", "c"]
 ENV_ACTIONS = ["x", "y", "z"]
@@ -62,34 +63,9 @@ class StochCase:
         return len(self.owner)
 
     def game(self) -> ss.Game:
-        src, act, dst, prob = [], [], [], []
-        for q, s in enumerate(self.succ):
-            for a, t in s.items():
-                src.append(q)
-                act.append(a)
-                dst.append(t)
-                p = self.prob[q]
-                prob.append(np.nan if p is None else p[a])
-        return ss.Game.explicit(
-            owner=np.array(self.owner),
-            accepting=np.array([q in self.accepting for q in range(self.n)]),
-            src=np.array(src, dtype=np.int64),
-            action=np.array(act, dtype=object),
-            dst=np.array(dst, dtype=np.int64),
-            sys_actions=SYS_ACTIONS,
-            env_actions=ENV_ACTIONS,
-            initial=np.array(self.initial),
-            obs=np.array(self.obs),
-            sensors=[
-                ss.Sensor(
-                    f"s{i}",
-                    np.array(t, dtype=np.int64),
-                    None if e is None else np.array(e, dtype=np.int64),
-                )
-                for i, (t, e) in enumerate(self.sensors)
-            ],
-            doomed=np.array([q in self.doomed for q in range(self.n)]),
-            prob=np.array(prob, dtype=np.float64),
+        return explicit_game(
+            self.owner, self.succ, self.accepting, self.initial, obs=self.obs,
+            sensors=self.sensors, doomed=self.doomed, prob=self.prob,
         )
 
 

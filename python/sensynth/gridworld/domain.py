@@ -42,6 +42,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -562,33 +563,24 @@ class Gridworld:
         w_of.reshape(T * R, K)[:] = np.arange(K, dtype=u32)[None, :]
         labels2 = labels.reshape(n, len(props))
         sensors = self.sensor_bank(r_of, w_of)
+        common: dict[str, Any] = {
+            "sys_actions": list(ROBOT_MOVES),
+            "env_actions": self.env_action_names(),
+            "initial": self.initial_states(),
+            "props": props,
+            "labels": labels2,
+            "obs": obs,
+            "sensors": sensors,
+        }
         if self.moves != "mixed":
             return Arena.from_components(
                 sys_next=tgt,
                 env_next=self._wumpus_step(),
-                sys_actions=list(ROBOT_MOVES),
-                env_actions=self.env_action_names(),
-                initial=self.initial_states(),
-                props=props,
-                labels=labels2,
-                obs=obs,
-                sensors=sensors,
                 env_random=self.moves == RANDOM,
+                **common,
             )
         owner, src, action, dst = self._mixed_edges(tgt)
-        return Arena.from_arrays(
-            owner=owner,
-            src=src,
-            action=action,
-            dst=dst,
-            sys_actions=list(ROBOT_MOVES),
-            env_actions=self.env_action_names(),
-            initial=self.initial_states(),
-            props=props,
-            labels=labels2,
-            obs=obs,
-            sensors=sensors,
-        )
+        return Arena.from_arrays(owner=owner, src=src, action=action, dst=dst, **common)
 
     def _mixed_edges(self, tgt: np.ndarray) -> tuple[np.ndarray, ...]:
         """(owner, src, action, dst) of the three-turn arena of a mix (numpy, no loop per state).
