@@ -372,9 +372,9 @@ pub fn edge_probabilities(
                 msg: format!("probability {p} of random state {s} must be positive and finite"),
             });
         }
-        // Rows are sorted by action: the edge's CSR position.
+        // Rows are sorted by action: the edge's CSR position, by binary search.
         let row = graph.edges(s);
-        let k = row.start + graph.out(s).position(|(_, act, _)| act == a).unwrap_or(0);
+        let k = row.start + graph.actions()[row].binary_search(&a).unwrap_or(0);
         out[k] = p;
         given.insert(k);
     }
