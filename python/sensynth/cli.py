@@ -260,12 +260,11 @@ def _memory(args: argparse.Namespace) -> int | None:
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from .io import load
     from .output import write_text
     from .solve import solve
 
     t0 = time.perf_counter()
-    game = load(args.file, max_states=args.max_states, max_memory=_memory(args))
+    game = _load_game(args, args.file)
     t1 = time.perf_counter()
     sol = solve(game)
     t2 = time.perf_counter()
@@ -496,9 +495,69 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
-def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
-    """A game, its solution and its scenario (None for a game file) from ``args.model``."""
+#: The field's model files: read through stormpy (PRISM, JANI, DRN) or natively (Cassandra).
+STORM_SUFFIXES = (".nm", ".prism", ".jani", ".drn")
+POMDP_SUFFIXES = (".pomdp",)
+
+
+def _is_model_file(path: str) -> bool:
+    return Path(path).suffix.lower() in STORM_SUFFIXES + POMDP_SUFFIXES
+
+
+def _check_model_options(args: argparse.Namespace, path: str) -> None:
+    """--constants, --property and --sensor belong to the field's model files."""
+    if _is_model_file(path):
+        return
+    for flag, value in (
+        ("--constants", getattr(args, "constants", None)),
+        ("--property", getattr(args, "property", None)),
+        ("--sensor", getattr(args, "sensor", None)),
+    ):
+        if value:
+            raise _UsageError(
+                f"argument {flag}: only for model files "
+                f"({', '.join(STORM_SUFFIXES + POMDP_SUFFIXES)}), not {path}"
+            )
+
+
+def _load_game(args: argparse.Namespace, path: str) -> Any:
+    """The game of a game or arena file (.json) or of a model file.
+
+    PRISM, JANI and DRN are read through stormpy, Cassandra .pomdp natively, with the
+    command's budgets and model options.
+    """
     from .io import load
+
+    _check_model_options(args, path)
+    suffix = Path(path).suffix.lower()
+    sensors = list(getattr(args, "sensor", None) or [])
+    if suffix in STORM_SUFFIXES:
+        from .storm import from_storm
+
+        return from_storm(
+            path,
+            constants=getattr(args, "constants", None),
+            property=getattr(args, "property", None),
+            sensors=sensors,
+            max_states=args.max_states,
+        )
+    if suffix in POMDP_SUFFIXES:
+        from .pomdp_file import read_pomdp
+
+        return read_pomdp(
+            path,
+            property=getattr(args, "property", None),
+            sensors=sensors,
+            max_states=args.max_states,
+        )
+    return load(path, max_states=args.max_states, max_memory=_memory(args))
+
+
+def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """A game, its solution and its scenario (None for a game or model file).
+
+    The file is ``args.model``.
+    """
     from .solve import solve
 
     path = args.model
@@ -506,11 +565,12 @@ def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         if path.endswith(".toml"):
             from .gridworld import Scenario
 
+            _check_model_options(args, path)
             scenario = Scenario.load(path)
             game = scenario.game(max_states=args.max_states, max_memory=_memory(args))
         else:
             scenario = None
-            game = load(path, max_states=args.max_states, max_memory=_memory(args))
+            game = _load_game(args, path)
         return game, solve(game), scenario
 
 
@@ -677,9 +737,19 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from .controller import DOT_MAX_NODES, export_controller
     from .output import write_text
 
+    if args.controller is None and args.closed_loop is None:
+        raise _UsageError("give --controller OUT.json, --closed-loop OUT.drn, or both")
+    if args.mode == "exact" and (args.controller or args.python or args.dot):
+        raise _UsageError(
+            "argument --mode: exact exports only the closed loop (--closed-loop OUT.drn)"
+        )
+    if args.closed_loop is None and (args.python or args.dot) and args.controller is None:
+        raise _UsageError("arguments --python and --dot go with --controller OUT.json")
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
         return _not_winnable(args, game, sol, scenario, "no controller to export")
+    if args.controller is None:
+        return _export_closed_loop(args, game, sol, [])
     with _phase(_phase_factory(not args.json), f"exploring the controller (mode {args.mode})"):
         try:
             m = export_controller(game, sol, mode=args.mode, max_nodes=args.max_nodes)
@@ -698,6 +768,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
                 f"(at most {DOT_MAX_NODES:,}); nothing written"
             )
         texts.append((args.dot, m.to_dot()))
+    if args.closed_loop is not None:
+        return _export_closed_loop(args, game, m, texts)
     with together():  # every file or none
         for path, text in texts:
             write_text(path, text)
@@ -719,6 +791,49 @@ def _cmd_export(args: argparse.Namespace) -> int:
         con,
         f"controller of {args.model} (mode {m.mode}, {m.semantics} winning): "
         f"{m.num_nodes:,} nodes (beliefs), {m.num_edges:,} edges",
+    )
+    for path, text in texts:
+        _say(con, f"  written to {path} ({len(text.encode()):,} bytes)")
+    return 0
+
+
+def _export_closed_loop(
+    args: argparse.Namespace, game: Any, controller: Any, texts: list[tuple[str, str]]
+) -> int:
+    """``export --closed-loop``: the DRN file of the closed loop, with the other files."""
+    from .closed_loop_export import export_closed_loop_drn
+    from .output import write_text
+
+    with _phase(_phase_factory(not args.json), f"exploring the closed loop (mode {args.mode})"):
+        ex = export_closed_loop_drn(
+            game, controller if args.mode != "exact" else None, None, mode=args.mode
+        )
+    texts = [*texts, (args.closed_loop, ex.text)]
+    with together():  # every file or none
+        for path, text in texts:
+            write_text(path, text)
+    doc = {
+        "initial_winning": True,
+        "mode": args.mode,
+        "semantics": "almost-sure" if game.has_random else "sure",
+        "closed_loop": {
+            "model_type": ex.model_type,
+            "states": ex.num_states,
+            "choices": ex.num_choices,
+            "configurations": ex.configurations,
+            "property": ex.property,
+        },
+        "files": {path: len(text.encode()) for path, text in texts},
+    }
+    if args.json:
+        _print_json(doc)
+        return 0
+    con = _console()
+    _say(
+        con,
+        f"closed loop of {args.model} (mode {args.mode}): a {ex.model_type} of "
+        f"{ex.num_states:,} states ({ex.configurations:,} configurations); check it with "
+        f"Storm's {ex.property}",
     )
     for path, text in texts:
         _say(con, f"  written to {path} ({len(text.encode()):,} bytes)")
@@ -1016,6 +1131,27 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
     _budget_options(p)
 
 
+def _model_options(p: argparse.ArgumentParser) -> None:
+    """The options of the field's model files (docs/storm.md)."""
+    p.add_argument(
+        "--constants",
+        metavar="K=V,...",
+        help="a PRISM/JANI model's undefined constants, as Storm takes them (N=6,RADIUS=2)",
+    )
+    p.add_argument(
+        "--property",
+        metavar="PROP",
+        help='the qualitative property, in Storm\'s syntax (Pmax=? [ "notbad" U "goal" ], '
+        'P>=1 [ GF "a" ]); default: the file\'s first property',
+    )
+    p.add_argument(
+        "--sensor",
+        action="append",
+        metavar="LABEL",
+        help="a sensing action revealing whether LABEL holds (repeatable)",
+    )
+
+
 def _budget_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--max-states",
@@ -1031,13 +1167,15 @@ def _budget_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+MODEL_HELP = (
+    "a scenario (.toml), a game or arena file (.json), or a model file: PRISM (.nm, .prism), "
+    "JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)"
+)
+
+
 def _verify_options(p: argparse.ArgumentParser, modes: list[str]) -> None:
-    p.add_argument(
-        "model",
-        type=_input_file,
-        metavar="MODEL",
-        help="a scenario (.toml) or a game or arena file (.json)",
-    )
+    p.add_argument("model", type=_input_file, metavar="MODEL", help=MODEL_HELP)
+    _model_options(p)
     p.add_argument("--mode", choices=modes, default="paper", help=_help("progress mode", "paper"))
     p.add_argument(
         "--max-configurations",
@@ -1067,7 +1205,14 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser(
         "solve", help="solve a game or arena file (JSON) with complete information", **kw
     )
-    s.add_argument("file", type=_input_file, metavar="GAME.json", help="a game or arena file")
+    s.add_argument(
+        "file",
+        type=_input_file,
+        metavar="GAME.json",
+        help="a game or arena file (.json), or a model file: PRISM (.nm, .prism), JANI "
+        "(.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)",
+    )
+    _model_options(s)
     s.add_argument(
         "--pgsolver",
         type=_output_file,
@@ -1116,18 +1261,20 @@ def build_parser() -> argparse.ArgumentParser:
     x = sub.add_parser(
         "export", help="write the composite controller as a machine over beliefs", **kw
     )
-    x.add_argument(
-        "model",
-        type=_input_file,
-        metavar="MODEL",
-        help="a scenario (.toml) or a game or arena file (.json)",
-    )
+    x.add_argument("model", type=_input_file, metavar="MODEL", help=MODEL_HELP)
+    _model_options(x)
     x.add_argument(
         "--controller",
         type=_output_file,
-        required=True,
         metavar="OUT.json",
         help="write the machine as JSON (the sensynth-controller format)",
+    )
+    x.add_argument(
+        "--closed-loop",
+        type=_output_file,
+        metavar="OUT.drn",
+        help="write the closed loop of the controller and the model in Storm's explicit DRN "
+        "format (a DTMC, or an MDP where adversarial states remain; docs/storm.md)",
     )
     x.add_argument(
         "--python",
@@ -1143,9 +1290,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     x.add_argument(
         "--mode",
-        choices=["paper", "rank", "greedy"],
+        choices=["paper", "rank", "greedy", "exact"],
         default="paper",
-        help=_help("progress mode", "paper"),
+        help=_help("progress mode (exact: the exact almost-sure controller, --closed-loop only)",
+                   "paper"),
     )
     x.add_argument(
         "--max-nodes",
@@ -1172,12 +1320,8 @@ def build_parser() -> argparse.ArgumentParser:
     x = sub.add_parser(
         "exact", help="the exact partial-information solution (sure and almost sure)", **kw
     )
-    x.add_argument(
-        "model",
-        type=_input_file,
-        metavar="MODEL",
-        help="a scenario (.toml) or a game or arena file (.json)",
-    )
+    x.add_argument("model", type=_input_file, metavar="MODEL", help=MODEL_HELP)
+    _model_options(x)
     x.add_argument("--no-sensing", action="store_true", help="the system may not sense")
     x.add_argument(
         "--sensing-as-moves",
