@@ -672,6 +672,7 @@ fn random_spec(rng: &mut ChaCha8Rng) -> ModelSpec {
     };
     let n_all = match &transitions {
         Transitions::Edges { owner, .. } => owner.len(),
+        Transitions::Edges32 { owner, .. } => owner.len(),
         Transitions::Components {
             num_sys, num_env, ..
         } => 2 * num_sys * num_env,

@@ -71,6 +71,59 @@ pub fn int_ids(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
     Ok(a.as_array().to_vec())
 }
 
+/// A 1-d numpy integer array's values as `T` when every one fits, converted in one pass
+/// (a plain copy when the dtype is `T`'s); `None` for anything else (another kind or shape,
+/// a value out of range), for the caller's general path ([`int_ids`]) and its errors.
+pub fn narrow<T>(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<T>>>
+where
+    T: numpy::Element + Copy + TryFrom<u64> + TryFrom<i64>,
+{
+    let Ok(arr) = obj.cast::<numpy::PyUntypedArray>() else {
+        return Ok(None);
+    };
+    if arr.ndim() != 1 {
+        return Ok(None);
+    }
+    if arr.len() == 0 {
+        return Ok(Some(Vec::new()));
+    }
+    macro_rules! try_dtype {
+        ($($t:ty),*) => {$(
+            if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, $t>>() {
+                let v = a.as_array();
+                let mut out = Vec::with_capacity(v.len());
+                for &x in v.iter() {
+                    match narrow_one::<$t, T>(x) {
+                        Some(y) => out.push(y),
+                        None => return Ok(None),
+                    }
+                }
+                return Ok(Some(out));
+            }
+        )*};
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, T>>() {
+        return Ok(Some(a.as_array().to_vec()));
+    }
+    try_dtype!(u8, u16, u32, u64, i8, i16, i32, i64);
+    Ok(None)
+}
+
+/// One value of an integer dtype as `T`, if it fits.
+#[inline]
+fn narrow_one<S, T>(x: S) -> Option<T>
+where
+    S: TryInto<i64> + TryInto<u64> + Copy,
+    T: TryFrom<u64> + TryFrom<i64>,
+{
+    match TryInto::<u64>::try_into(x) {
+        Ok(u) => T::try_from(u).ok(),
+        Err(_) => TryInto::<i64>::try_into(x)
+            .ok()
+            .and_then(|i| T::try_from(i).ok()),
+    }
+}
+
 /// Numbers (a 1-d real or integer array-like) as `f64`; NaN where none is given.
 pub fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     let (arr, kind, shape) = as_array(obj)?;

@@ -1,6 +1,6 @@
 //! Bindings of model specs, arenas, automata and games: convert, call the core, wrap.
 
-use crate::arrays::{bools, floats, int_ids, names_or_ids, state_arg};
+use crate::arrays::{bools, floats, int_ids, names_or_ids, narrow, state_arg};
 use crate::errors::IntoPy;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -34,23 +34,7 @@ impl ModelBuilder {
     #[new]
     fn new(sys_actions: Vec<String>, env_actions: Vec<String>) -> Self {
         ModelBuilder {
-            spec: ModelSpec {
-                transitions: Transitions::Edges {
-                    owner: vec![],
-                    src: vec![],
-                    action: Actions::Ids(vec![]),
-                    dst: vec![],
-                    prob: None,
-                },
-                sys_actions,
-                env_actions,
-                initial: vec![],
-                props: vec![],
-                predicates: vec![],
-                observations: Observations::Complete,
-                sensors: SensorsSpec::List(vec![]),
-                state_names: None,
-            },
+            spec: ModelBuilder::empty(sys_actions, env_actions),
         }
     }
 
@@ -65,6 +49,23 @@ impl ModelBuilder {
         dst: &Bound<'_, PyAny>,
         prob: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
+        // numpy ids that fit 32 bits (owner codes a byte) skip the i64 detour; anything else
+        // (names, other values, lists) takes the general path, which reports what is wrong.
+        if let (Some(owner), Some(src), Some(action), Some(dst)) = (
+            narrow::<u8>(owner)?,
+            narrow::<u32>(src)?,
+            narrow::<u32>(action)?,
+            narrow::<u32>(dst)?,
+        ) {
+            self.spec.transitions = Transitions::Edges32 {
+                owner,
+                src,
+                action,
+                dst,
+                prob: prob.map(|p| floats(p, "prob")).transpose()?,
+            };
+            return Ok(());
+        }
         let action = match names_or_ids(action, "action")? {
             Ok(names) => Actions::Names(names),
             Err(ids) => Actions::Ids(ids),
@@ -187,26 +188,56 @@ impl ModelBuilder {
         self.spec.state_names = Some(names);
     }
 
-    /// Validate and build the arena (GIL released).
-    fn build_arena(&self, py: Python<'_>) -> PyResult<Arena> {
-        let spec = &self.spec;
-        let a = py.detach(|| spec.build_arena()).py()?;
+    /// Validate and build the arena (GIL released). The builder gives its edge arrays to the
+    /// arena: it builds once.
+    fn build_arena(&mut self, py: Python<'_>) -> PyResult<Arena> {
+        let spec = self.take_spec();
+        let a = py.detach(|| spec.into_arena()).py()?;
         Ok(Arena { inner: Arc::new(a) })
     }
 
-    /// Validate and build an explicit game.
+    /// Validate and build an explicit game (the builder gives its edge arrays to the game).
     #[pyo3(signature = (accepting, doomed=None))]
     fn build_game(
-        &self,
+        &mut self,
         py: Python<'_>,
         accepting: &Bound<'_, PyAny>,
         doomed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Game> {
         let acc = mask(accepting, "accepting")?;
         let doomed = doomed.map(|d| mask(d, "doomed")).transpose()?;
-        let spec = &self.spec;
-        let g = py.detach(|| spec.build_game(&acc, doomed.as_ref())).py()?;
+        let spec = self.take_spec();
+        let g = py.detach(|| spec.into_game(&acc, doomed.as_ref())).py()?;
         Ok(Game { inner: Arc::new(g) })
+    }
+}
+
+impl ModelBuilder {
+    /// A spec with nothing but the action names.
+    fn empty(sys_actions: Vec<String>, env_actions: Vec<String>) -> ModelSpec {
+        ModelSpec {
+            transitions: Transitions::Edges {
+                owner: vec![],
+                src: vec![],
+                action: Actions::Ids(vec![]),
+                dst: vec![],
+                prob: None,
+            },
+            sys_actions,
+            env_actions,
+            initial: vec![],
+            props: vec![],
+            predicates: vec![],
+            observations: Observations::Complete,
+            sensors: SensorsSpec::List(vec![]),
+            state_names: None,
+        }
+    }
+
+    /// The spec, moved out (its arrays go into what it builds); the builder is left empty.
+    fn take_spec(&mut self) -> ModelSpec {
+        let (s, e) = (self.spec.sys_actions.clone(), self.spec.env_actions.clone());
+        std::mem::replace(&mut self.spec, ModelBuilder::empty(s, e))
     }
 }
 

@@ -224,6 +224,104 @@ impl Csr {
         Ok(Csr::from_parts(offsets, action, dst))
     }
 
+    /// Build from edge arrays that are already in CSR order, checked in one pass and moved
+    /// into the graph without a copy: sources non-decreasing and below `num_nodes`, actions
+    /// strictly increasing along a row (so at most one edge per (state, action)) and below
+    /// `num_actions(source)`, targets below `num_nodes`. The check and the row offsets are
+    /// computed in parallel over ranges of states. On the first irregularity of any kind (an
+    /// unsorted edge, a bad id, too many edges) the arrays come back unchanged, for the
+    /// general path ([`Csr::from_edges`]) and its errors.
+    pub fn from_sorted(
+        num_nodes: usize,
+        src: &[u32],
+        action: Vec<u32>,
+        dst: Vec<u32>,
+        num_actions: impl Fn(u32) -> u32 + Sync,
+    ) -> std::result::Result<Csr, (Vec<u32>, Vec<u32>)> {
+        let m = src.len();
+        if action.len() != m || dst.len() != m || m >= u32::MAX as usize {
+            return Err((action, dst));
+        }
+        let n = num_nodes;
+        let threads = if m < 1 << 18 {
+            1
+        } else {
+            crate::parallel::threads()
+        };
+        let states: Vec<usize> = (0..=threads).map(|t| n * t / threads).collect();
+        // The edges of each range of states (the first edge whose source is at least the
+        // range's first state): contiguous and in order iff the sources are sorted, which
+        // each range then checks for its own edges.
+        let mut first: Vec<usize> = states
+            .iter()
+            .map(|&a| src.partition_point(|&s| (s as usize) < a))
+            .collect();
+        first[0] = 0;
+        first[threads] = m;
+        if first.windows(2).any(|w| w[0] > w[1]) {
+            return Err((action, dst));
+        }
+        let mut offsets = vec![0u32; n + 1];
+        offsets[n] = m as u32;
+        let ok = {
+            let (act, dsts) = (&action, &dst);
+            let check = |t: usize, off: &mut [u32]| -> bool {
+                let (a, b) = (states[t], states[t + 1]);
+                let (lo, hi) = (first[t], first[t + 1]);
+                let mut q = a;
+                let mut prev: Option<(u32, u32)> = None;
+                for i in lo..hi {
+                    let (s, x, d) = (src[i], act[i], dsts[i]);
+                    if (s as usize) < a || (s as usize) >= b || d as usize >= n {
+                        return false;
+                    }
+                    match prev {
+                        Some((ps, px)) if ps == s && px >= x => return false,
+                        Some((ps, _)) if ps > s => return false,
+                        _ => {}
+                    }
+                    if x >= num_actions(s) {
+                        return false;
+                    }
+                    while q <= s as usize {
+                        off[q - a] = i as u32;
+                        q += 1;
+                    }
+                    prev = Some((s, x));
+                }
+                while q < b {
+                    off[q - a] = hi as u32;
+                    q += 1;
+                }
+                true
+            };
+            if threads == 1 {
+                check(0, &mut offsets[..n])
+            } else {
+                std::thread::scope(|scope| {
+                    let mut rest = &mut offsets[..n];
+                    let mut handles = Vec::with_capacity(threads);
+                    for t in 0..threads {
+                        let (mine, r) =
+                            std::mem::take(&mut rest).split_at_mut(states[t + 1] - states[t]);
+                        rest = r;
+                        let check = &check;
+                        handles.push(scope.spawn(move || check(t, mine)));
+                    }
+                    let oks: Vec<bool> = handles
+                        .into_iter()
+                        .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                        .collect();
+                    oks.into_iter().all(|ok| ok)
+                })
+            }
+        };
+        if !ok {
+            return Err((action, dst));
+        }
+        Ok(Csr::from_parts(offsets, action, dst))
+    }
+
     /// From parts already in CSR form (offsets of length n + 1, rows sorted by action).
     pub(crate) fn from_parts(offsets: Vec<u32>, action: Vec<u32>, dst: Vec<u32>) -> Csr {
         debug_assert_eq!(offsets.last().copied().unwrap_or(0) as usize, dst.len());
@@ -425,9 +523,7 @@ impl Csr {
         out
     }
 
-    /// The predecessor index, by a counting sort on targets. The targets are split into one
-    /// range per core; each thread counts and fills the predecessor lists of its own range
-    /// (scanning every edge in source order, so each list is sorted by source).
+    /// The predecessor index (see [`reverse_index`]).
     pub fn reverse(&self) -> Reverse {
         if let Some(v) = &self.view {
             return Reverse {
@@ -444,70 +540,7 @@ impl Csr {
                 view: None,
             };
         }
-        let n = self.num_nodes();
-        let m = self.dst.len();
-        let threads = crate::parallel::threads();
-        let threads = if m < 1 << 18 { 1 } else { threads };
-        let bounds: Vec<usize> = (0..=threads).map(|t| n * t / threads).collect();
-        // Counts: offsets[d + 1] = in-degree of d, each thread on its own slice.
-        let mut offsets = vec![0u32; n + 1];
-        {
-            let mut rest = &mut offsets[1..];
-            let mut slices = Vec::with_capacity(threads);
-            for t in 0..threads {
-                let (a, b) = std::mem::take(&mut rest).split_at_mut(bounds[t + 1] - bounds[t]);
-                slices.push((bounds[t], a));
-                rest = b;
-            }
-            std::thread::scope(|scope| {
-                for (lo, slice) in slices {
-                    let dst = &self.dst;
-                    scope.spawn(move || {
-                        let hi = lo + slice.len();
-                        for &d in dst.iter() {
-                            let d = d as usize;
-                            if d >= lo && d < hi {
-                                slice[d - lo] += 1;
-                            }
-                        }
-                    });
-                }
-            });
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut src = vec![0u32; m];
-        {
-            let mut rest = &mut src[..];
-            let mut parts = Vec::with_capacity(threads);
-            for t in 0..threads {
-                let len = (offsets[bounds[t + 1]] - offsets[bounds[t]]) as usize;
-                let (a, b) = std::mem::take(&mut rest).split_at_mut(len);
-                parts.push((bounds[t], bounds[t + 1], a));
-                rest = b;
-            }
-            let offsets = &offsets;
-            std::thread::scope(|scope| {
-                for (lo, hi, part) in parts {
-                    scope.spawn(move || {
-                        let base = offsets[lo];
-                        let mut fill: Vec<u32> =
-                            offsets[lo..hi].iter().map(|&o| o - base).collect();
-                        for q in 0..n {
-                            for e in self.edges(q as u32) {
-                                let d = self.dst[e] as usize;
-                                if d >= lo && d < hi {
-                                    let f = &mut fill[d - lo];
-                                    part[*f as usize] = q as u32;
-                                    *f += 1;
-                                }
-                            }
-                        }
-                    });
-                }
-            });
-        }
+        let (offsets, src) = reverse_index(&self.offsets, &self.dst);
         Reverse {
             offsets,
             src,
@@ -524,6 +557,178 @@ impl Csr {
         4 * (self.offsets.capacity() + self.action.capacity() + self.dst.capacity() + full)
             + self.view.as_ref().map_or(0, |v| v.heap_bytes())
     }
+}
+
+/// States per bucket of [`reverse_index`]: its counters (64 KiB) stay in L2.
+const REVERSE_BUCKET_BITS: u32 = 14;
+
+/// The predecessor index of the CSR graph (`offsets`, `dst`): for every target, the sources
+/// of its entering edges in increasing order, one per edge, as (offsets, sources).
+///
+/// A counting sort on targets in two cache-friendly passes instead of one pass of random
+/// writes: the edges are first scattered, as (target, source) pairs in source order, into
+/// buckets of 2^14 consecutive targets (each thread a range of sources with about equal
+/// numbers of edges, and its own slot in every bucket, so each bucket stays in source
+/// order), then each bucket is counting-sorted on its targets alone, its counters in L2 and
+/// its output one contiguous range. Both passes run in parallel; the result does not depend
+/// on the number of threads.
+pub fn reverse_index(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let n = offsets.len().saturating_sub(1);
+    let m = dst.len();
+    if m < 1 << 18 {
+        let mut off = vec![0u32; n + 1];
+        for &d in dst {
+            off[d as usize + 1] += 1;
+        }
+        for i in 0..n {
+            off[i + 1] += off[i];
+        }
+        let mut fill = off.clone();
+        let mut src = vec![0u32; m];
+        for q in 0..n {
+            for &d in &dst[offsets[q] as usize..offsets[q + 1] as usize] {
+                let f = &mut fill[d as usize];
+                src[*f as usize] = q as u32;
+                *f += 1;
+            }
+        }
+        return (off, src);
+    }
+    let threads = crate::parallel::threads();
+    let shift = REVERSE_BUCKET_BITS;
+    let buckets = (n >> shift) + 1;
+    // Source ranges with about equal numbers of edges.
+    let mut bounds = vec![0usize];
+    for t in 1..threads {
+        let target = (m as u64 * t as u64 / threads as u64) as u32;
+        bounds.push(offsets.partition_point(|&o| o < target).min(n));
+    }
+    bounds.push(n);
+    let edge_range = |t: usize| offsets[bounds[t]] as usize..offsets[bounds[t + 1]] as usize;
+    // Bucket sizes per thread.
+    let hist: Vec<Vec<u32>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let r = edge_range(t);
+                scope.spawn(move || {
+                    let mut h = vec![0u32; buckets];
+                    for &d in &dst[r] {
+                        h[(d >> shift) as usize] += 1;
+                    }
+                    h
+                })
+            })
+            .collect();
+        handles.into_iter().map(join).collect()
+    });
+    // Where each bucket starts in the output, and in each thread's own pairs.
+    let mut bucket_start = vec![0usize; buckets + 1];
+    for b in 0..buckets {
+        bucket_start[b + 1] = bucket_start[b] + hist.iter().map(|h| h[b] as usize).sum::<usize>();
+    }
+    let local: Vec<Vec<usize>> = hist
+        .iter()
+        .map(|h| {
+            let mut v = vec![0usize; buckets + 1];
+            for b in 0..buckets {
+                v[b + 1] = v[b] + h[b] as usize;
+            }
+            v
+        })
+        .collect();
+    // Scatter (target, source) pairs into the buckets, each thread into its own array.
+    let pairs: Vec<Vec<u64>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let (a, b) = (bounds[t], bounds[t + 1]);
+                let mut pos = local[t][..buckets].to_vec();
+                let len = local[t][buckets];
+                scope.spawn(move || {
+                    let mut out = vec![0u64; len];
+                    for q in a..b {
+                        let r = offsets[q] as usize..offsets[q + 1] as usize;
+                        for &d in &dst[r] {
+                            let p = &mut pos[(d >> shift) as usize];
+                            out[*p] = ((d as u64) << 32) | q as u64;
+                            *p += 1;
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles.into_iter().map(join).collect()
+    });
+    // Counting sort of each bucket on its targets; buckets split between the threads in
+    // contiguous runs of about equal numbers of edges.
+    let mut off = vec![0u32; n + 1];
+    off[n] = m as u32;
+    let mut src = vec![0u32; m];
+    let mut cut = vec![0usize];
+    for t in 1..threads {
+        let target = m * t / threads;
+        cut.push(bucket_start.partition_point(|&s| s < target).min(buckets));
+    }
+    cut.push(buckets);
+    std::thread::scope(|scope| {
+        let mut off_rest = &mut off[..n];
+        let mut src_rest = &mut src[..];
+        let mut states_done = 0usize;
+        for t in 0..threads {
+            let (b0, b1) = (cut[t], cut[t + 1]);
+            let (s0, s1) = ((b0 << shift).min(n), (b1 << shift).min(n));
+            let (my_off, r) = std::mem::take(&mut off_rest).split_at_mut(s1 - s0);
+            off_rest = r;
+            let (e0, e1) = (bucket_start[b0], bucket_start[b1]);
+            let (my_src, r) = std::mem::take(&mut src_rest).split_at_mut(e1 - e0);
+            src_rest = r;
+            debug_assert_eq!(states_done, s0);
+            states_done = s1;
+            let (pairs, bucket_start, local) = (&pairs, &bucket_start, &local);
+            scope.spawn(move || {
+                let mut count = vec![0u32; 1 << shift];
+                for b in b0..b1 {
+                    let lo = b << shift;
+                    let hi = ((b + 1) << shift).min(n);
+                    if lo >= hi {
+                        continue;
+                    }
+                    let width = hi - lo;
+                    let e_lo = bucket_start[b];
+                    // The bucket's pairs, thread by thread: in source order.
+                    let parts = || {
+                        pairs
+                            .iter()
+                            .zip(local)
+                            .flat_map(move |(p, l)| p[l[b]..l[b + 1]].iter().copied())
+                    };
+                    let count = &mut count[..width];
+                    count.iter_mut().for_each(|c| *c = 0);
+                    for pr in parts() {
+                        count[((pr >> 32) as usize) - lo] += 1;
+                    }
+                    let mut sum = (e_lo - e0) as u32;
+                    for (i, c) in count.iter_mut().enumerate() {
+                        my_off[lo - s0 + i] = e0 as u32 + sum;
+                        let k = *c;
+                        *c = sum;
+                        sum += k;
+                    }
+                    for pr in parts() {
+                        let c = &mut count[((pr >> 32) as usize) - lo];
+                        my_src[*c as usize] = pr as u32;
+                        *c += 1;
+                    }
+                }
+            });
+        }
+    });
+    (off, src)
+}
+
+/// A thread's result, its panic resumed.
+fn join<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
 }
 
 /// Incremental construction of a CSR row by row (rows pushed in node order, each sorted).
@@ -631,5 +836,118 @@ impl Reverse {
     /// Bytes held by the arrays (a view is counted with its forward graph).
     pub fn heap_bytes(&self) -> usize {
         4 * (self.offsets.capacity() + self.src.capacity())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The predecessor lists by definition: every edge's source under its target, in source
+    /// order.
+    fn naive_reverse(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u32>) {
+        let n = offsets.len() - 1;
+        let mut lists = vec![Vec::new(); n];
+        for q in 0..n {
+            for &d in &dst[offsets[q] as usize..offsets[q + 1] as usize] {
+                lists[d as usize].push(q as u32);
+            }
+        }
+        let mut off = vec![0u32];
+        let mut src = Vec::new();
+        for l in lists {
+            src.extend(l);
+            off.push(src.len() as u32);
+        }
+        (off, src)
+    }
+
+    fn random_csr(rng: &mut ChaCha8Rng, n: usize, max_deg: u32) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+        let (mut src, mut act, mut dst) = (Vec::new(), Vec::new(), Vec::new());
+        for q in 0..n as u32 {
+            let deg = rng.random_range(0..=max_deg);
+            let mut a = 0;
+            for _ in 0..deg {
+                a += rng.random_range(1..3);
+                src.push(q);
+                act.push(a);
+                // Skewed targets: some states collect many predecessors.
+                let d = if rng.random_bool(0.2) {
+                    rng.random_range(0..(n as u32).min(40))
+                } else {
+                    rng.random_range(0..n as u32)
+                };
+                dst.push(d);
+            }
+        }
+        (src, act, dst)
+    }
+
+    #[test]
+    fn reverse_index_matches_the_definition_on_every_thread_count() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (n, max_deg) in [(1usize, 3u32), (50, 4), (3000, 6), (70_000, 7), (200_000, 3)] {
+            let (src, act, dst) = random_csr(&mut rng, n, max_deg);
+            let g = Csr::from_edges(n, &src, &act, &dst, |_, a| a.to_string()).unwrap();
+            let want = naive_reverse(g.offsets(), g.targets());
+            for t in [1, 2, 3, 8] {
+                crate::parallel::set_threads(Some(t)).unwrap();
+                assert_eq!(
+                    reverse_index(g.offsets(), g.targets()),
+                    want,
+                    "n {n} threads {t}"
+                );
+            }
+            crate::parallel::set_threads(None).unwrap();
+        }
+    }
+
+    #[test]
+    fn sorted_input_builds_the_same_csr_and_anything_irregular_comes_back() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for (n, max_deg) in [(1usize, 2u32), (40, 4), (100_000, 5)] {
+            let (src, act, dst) = random_csr(&mut rng, n, max_deg);
+            let limit = |_: u32| 4 * max_deg;
+            let want = Csr::from_edges(n, &src, &act, &dst, |_, a| a.to_string()).unwrap();
+            for t in [1, 2, 5] {
+                crate::parallel::set_threads(Some(t)).unwrap();
+                let got = Csr::from_sorted(n, &src, act.clone(), dst.clone(), limit).unwrap();
+                assert_eq!(got.offsets(), want.offsets());
+                assert_eq!(got.actions(), want.actions());
+                assert_eq!(got.targets(), want.targets());
+                if src.len() < 2 {
+                    continue;
+                }
+                // Each irregularity at a random place: the arrays come back as they were.
+                let i = rng.random_range(1..src.len());
+                let mut bad: Vec<(Vec<u32>, Vec<u32>, Vec<u32>)> = Vec::new();
+                let mut s = src.clone();
+                s.swap(0, i);
+                if s != src {
+                    bad.push((s, act.clone(), dst.clone()));
+                }
+                let mut d = dst.clone();
+                d[i] = n as u32;
+                bad.push((src.clone(), act.clone(), d));
+                let mut a = act.clone();
+                a[i] = 4 * max_deg;
+                bad.push((src.clone(), a, dst.clone()));
+                let mut s = src.clone();
+                s[i] = n as u32;
+                bad.push((s, act.clone(), dst.clone()));
+                if src[i] == src[i - 1] {
+                    let mut a = act.clone();
+                    a[i] = a[i - 1];
+                    bad.push((src.clone(), a, dst.clone()));
+                }
+                for (s, a, d) in bad {
+                    let back = Csr::from_sorted(n, &s, a.clone(), d.clone(), limit).unwrap_err();
+                    assert_eq!(back, (a, d));
+                }
+            }
+            crate::parallel::set_threads(None).unwrap();
+        }
     }
 }

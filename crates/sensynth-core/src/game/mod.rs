@@ -186,10 +186,34 @@ impl TurnGraph {
                 .cloned()
                 .unwrap_or_else(|| format!("#{a}"))
         })?;
+        TurnGraph::from_csr(
+            owner,
+            obs,
+            initial,
+            graph,
+            prob.map(|p| (src, action, p)),
+            sys_actions,
+            env_actions,
+        )
+    }
+
+    /// The checks of [`TurnGraph::with_probabilities`] that follow the CSR (observations,
+    /// initial set, probabilities given per input edge with its source and action, random
+    /// moves), on a graph already built and checked.
+    pub(crate) fn from_csr(
+        owner: Vec<Player>,
+        obs: Vec<u32>,
+        initial: &[u32],
+        graph: Csr,
+        prob: Option<(&[u32], &[u32], &[f64])>,
+        sys_actions: Vec<String>,
+        env_actions: Vec<String>,
+    ) -> Result<TurnGraph> {
+        let n = owner.len();
         check_observations(&owner, &obs)?;
         let init = initial_states(initial, n)?;
         let prob = match prob {
-            Some(p) => edge_probabilities(&owner, &graph, src, action, p)?,
+            Some((src, action, p)) => edge_probabilities(&owner, &graph, src, action, p)?,
             None => None,
         };
         let num_random = owner.iter().filter(|&&p| p == Player::Random).count();

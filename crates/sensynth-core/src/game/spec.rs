@@ -12,7 +12,7 @@
 //! distinct from propositions, sensor tables and keys.
 
 use super::arena::{Arena, Components};
-use super::{owners_from_codes, Player, Predicates, Sensor, Sensors, TurnGraph};
+use super::{owners_from_codes, Csr, Player, Predicates, Sensor, Sensors, TurnGraph};
 use crate::error::{Error, Result};
 use crate::stateset::StateSet;
 use std::collections::BTreeMap;
@@ -52,6 +52,23 @@ pub enum Transitions {
         action: Actions,
         /// Targets.
         dst: Vec<i64>,
+        /// Probabilities of the random states' edges.
+        prob: Option<Vec<f64>>,
+    },
+    /// [`Transitions::Edges`] with action ids, where every value fits: owner codes in a byte,
+    /// ids in 32 bits (numpy arrays of small unsigned dtypes arrive so, without a conversion).
+    /// The same model with the same errors; input already in CSR order (sources
+    /// non-decreasing, each source's actions increasing) is checked in one parallel pass and
+    /// moved into the graph as it is.
+    Edges32 {
+        /// Owner code of every state.
+        owner: Vec<u8>,
+        /// Sources.
+        src: Vec<u32>,
+        /// Action ids.
+        action: Vec<u32>,
+        /// Targets.
+        dst: Vec<u32>,
         /// Probabilities of the random states' edges.
         prob: Option<Vec<f64>>,
     },
@@ -248,6 +265,7 @@ impl ModelSpec {
     fn num_states(&self) -> Result<usize> {
         match &self.transitions {
             Transitions::Edges { owner, .. } => Ok(owner.len()),
+            Transitions::Edges32 { owner, .. } => Ok(owner.len()),
             Transitions::Components {
                 num_sys, num_env, ..
             } => num_sys
@@ -264,6 +282,16 @@ impl ModelSpec {
     fn owners(&self, n: usize) -> Result<Vec<Player>> {
         match &self.transitions {
             Transitions::Edges { owner, .. } => owners_from_codes(owner),
+            Transitions::Edges32 { owner, .. } => owner
+                .iter()
+                .enumerate()
+                .map(|(i, &c)| {
+                    Player::from_code(c).ok_or(Error::BadOwner {
+                        state: i,
+                        code: c as i64,
+                    })
+                })
+                .collect(),
             Transitions::Components { env_random, .. } => {
                 let mut o = vec![Player::System; n];
                 o[n / 2..].fill(if *env_random {
@@ -303,10 +331,89 @@ impl ModelSpec {
         }
     }
 
-    fn turn_graph(&self, owner: Vec<Player>, obs: Vec<u32>) -> Result<TurnGraph> {
+    fn turn_graph(
+        &self,
+        transitions: Transitions,
+        owner: Vec<Player>,
+        obs: Vec<u32>,
+    ) -> Result<TurnGraph> {
         let n = owner.len();
         let initial = state_ids(&self.initial, n, "initial", "")?;
-        match &self.transitions {
+        match transitions {
+            Transitions::Edges32 {
+                owner: codes,
+                src,
+                action,
+                dst,
+                prob,
+            } => {
+                check_len("action (transition actions)", src.len(), action.len())?;
+                check_len("dst (transition targets)", src.len(), dst.len())?;
+                if let Some(p) = &prob {
+                    check_len("prob (transition probabilities)", src.len(), p.len())?;
+                }
+                let (ns, ne) = (self.sys_actions.len(), self.env_actions.len());
+                let limit = |s: u32| {
+                    let k = if owner[s as usize].is_system() {
+                        ns
+                    } else {
+                        ne
+                    };
+                    k.min(u32::MAX as usize) as u32
+                };
+                let (action, dst) = match Csr::from_sorted(n, &src, action, dst, limit) {
+                    Ok(graph) => {
+                        // Input order is CSR order: each edge is its own position.
+                        let acts = if prob.is_some() {
+                            graph.actions().to_vec()
+                        } else {
+                            Vec::new()
+                        };
+                        let prob = prob
+                            .as_deref()
+                            .map(|p| (src.as_slice(), acts.as_slice(), p));
+                        return TurnGraph::from_csr(
+                            owner,
+                            obs,
+                            &initial,
+                            graph,
+                            prob,
+                            self.sys_actions.clone(),
+                            self.env_actions.clone(),
+                        );
+                    }
+                    Err(arrays) => arrays,
+                };
+                let valid = src
+                    .iter()
+                    .zip(&action)
+                    .zip(&dst)
+                    .all(|((&s, &a), &d)| (s as usize) < n && (d as usize) < n && a < limit(s));
+                if valid {
+                    // Not in CSR order but valid: the general path without the i64 detour.
+                    return TurnGraph::with_probabilities(
+                        owner,
+                        obs,
+                        &initial,
+                        &src,
+                        &action,
+                        &dst,
+                        prob.as_deref(),
+                        self.sys_actions.clone(),
+                        self.env_actions.clone(),
+                    );
+                }
+                // A bad id: the general path reports it, as it always has.
+                let wide = |v: &[u32]| v.iter().map(|&x| x as i64).collect::<Vec<i64>>();
+                let general = Transitions::Edges {
+                    owner: codes.iter().map(|&c| c as i64).collect(),
+                    src: wide(&src),
+                    action: Actions::Ids(wide(&action)),
+                    dst: wide(&dst),
+                    prob,
+                };
+                self.turn_graph(general, owner, obs)
+            }
             Transitions::Edges {
                 src,
                 action,
@@ -314,14 +421,18 @@ impl ModelSpec {
                 prob,
                 ..
             } => {
-                check_len("action (transition actions)", src.len(), action_len(action))?;
+                check_len(
+                    "action (transition actions)",
+                    src.len(),
+                    action_len(&action),
+                )?;
                 check_len("dst (transition targets)", src.len(), dst.len())?;
-                if let Some(p) = prob {
+                if let Some(p) = &prob {
                     check_len("prob (transition probabilities)", src.len(), p.len())?;
                 }
-                let src = state_ids(src, n, "src", " (transition source)")?;
-                let dst = state_ids(dst, n, "dst", " (transition target)")?;
-                let act = self.action_ids(&owner, &src, action)?;
+                let src = state_ids(&src, n, "src", " (transition source)")?;
+                let dst = state_ids(&dst, n, "dst", " (transition target)")?;
+                let act = self.action_ids(&owner, &src, &action)?;
                 TurnGraph::with_probabilities(
                     owner,
                     obs,
@@ -355,13 +466,13 @@ impl ModelSpec {
                         .collect()
                 };
                 let comp = Components {
-                    num_sys: *num_sys,
-                    num_env: *num_env,
-                    sys_next: opt(sys_next, "system moves", *num_sys)?,
-                    env_next: opt(env_next, "environment moves", *num_env)?,
+                    num_sys,
+                    num_env,
+                    sys_next: opt(&sys_next, "system moves", num_sys)?,
+                    env_next: opt(&env_next, "environment moves", num_env)?,
                     sys_actions: self.sys_actions.clone(),
                     env_actions: self.env_actions.clone(),
-                    env_owner: if *env_random {
+                    env_owner: if env_random {
                         Player::Random
                     } else {
                         Player::Environment
@@ -585,7 +696,7 @@ impl ModelSpec {
         }
     }
 
-    fn parts(&self) -> Result<Parts> {
+    fn parts(&mut self) -> Result<Parts> {
         let mut phases = crate::timing::Phases::start("model");
         self.check_names()?;
         check_unique("system action", self.sys_actions.iter().map(|s| s.as_str()))?;
@@ -601,7 +712,17 @@ impl ModelSpec {
         let obs = self.observations(&owner, &masks)?;
         let sensors = self.build_sensors(n, &masks)?;
         phases.done("owners, observations, sensors");
-        let graph = self.turn_graph(owner, obs)?;
+        let transitions = std::mem::replace(
+            &mut self.transitions,
+            Transitions::Edges32 {
+                owner: Vec::new(),
+                src: Vec::new(),
+                action: Vec::new(),
+                dst: Vec::new(),
+                prob: None,
+            },
+        );
+        let graph = self.turn_graph(transitions, owner, obs)?;
         phases.done("transitions");
         let state_names = self.names(n)?;
         let mut named = named;
@@ -617,6 +738,12 @@ impl ModelSpec {
 
     /// Validate and build the arena.
     pub fn build_arena(&self) -> Result<Arena> {
+        self.clone().into_arena()
+    }
+
+    /// [`ModelSpec::build_arena`], consuming the spec: its edge arrays move into the arena
+    /// when they can.
+    pub fn into_arena(mut self) -> Result<Arena> {
         let p = self.parts()?;
         let mut arena = Arena::new(p.graph, p.props, p.sensors)?;
         arena.predicates = p.predicates;
@@ -628,6 +755,12 @@ impl ModelSpec {
     /// states `doomed` (lost for the system whoever owns them). Propositions of the spec become
     /// predicates of the game.
     pub fn build_game(&self, accepting: &Mask, doomed: Option<&Mask>) -> Result<super::Game> {
+        self.clone().into_game(accepting, doomed)
+    }
+
+    /// [`ModelSpec::build_game`], consuming the spec: its edge arrays move into the game when
+    /// they can.
+    pub fn into_game(mut self, accepting: &Mask, doomed: Option<&Mask>) -> Result<super::Game> {
         for m in std::iter::once(accepting).chain(doomed) {
             if let Some(name) = mask_name(m).filter(|n| n.chars().any(char::is_control)) {
                 return Err(Error::BadName {
