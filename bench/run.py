@@ -160,11 +160,11 @@ def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
-def random_game(n: int, seed: int = 0, sys: float | None = None, acc: float = 0.05):
-    """A random game of out-degree 4; ``sys`` is the fraction of system states (owners
-    uniform when None, as in the cases of record), ``acc`` that of accepting states."""
-    import sensynth as ss
-
+def random_arrays(
+    n: int, seed: int = 0, sys: float | None = None, acc: float = 0.05
+) -> dict[str, Any]:
+    """The arguments of ``Game.explicit`` for a random game of out-degree 4 (see
+    :func:`random_game`), generated with numpy."""
     rng = np.random.default_rng(seed)
     deg = 4
     if sys is None:
@@ -174,10 +174,9 @@ def random_game(n: int, seed: int = 0, sys: float | None = None, acc: float = 0.
     src = np.repeat(np.arange(n, dtype=np.uint32), deg)
     act = np.tile(np.arange(deg, dtype=np.uint32), n)
     dst = rng.integers(0, n, size=n * deg).astype(np.uint32)
-    acc = rng.random(n) < acc
-    return ss.Game.explicit(
+    return dict(
         owner=owner,
-        accepting=acc,
+        accepting=rng.random(n) < acc,
         src=src,
         action=act,
         dst=dst,
@@ -185,6 +184,14 @@ def random_game(n: int, seed: int = 0, sys: float | None = None, acc: float = 0.
         env_actions=["w", "x", "y", "z"],
         initial=[0],
     )
+
+
+def random_game(n: int, seed: int = 0, sys: float | None = None, acc: float = 0.05):
+    """A random game of out-degree 4; ``sys`` is the fraction of system states (owners
+    uniform when None, as in the cases of record), ``acc`` that of accepting states."""
+    import sensynth as ss
+
+    return ss.Game.explicit(**random_arrays(n, seed, sys, acc))
 
 
 def reachable(game, roots) -> np.ndarray:
@@ -293,17 +300,20 @@ def python_loop_us(game, sol, steps: int = 3000) -> float:
     return 1e6 * total_s / total_calls
 
 
-def run_case(name: str, repeat: int) -> dict[str, Any]:
+def run_case(name: str, repeat: int, pg_out: str | None = None) -> dict[str, Any]:
     import sensynth as ss
     from sensynth.gridworld.experiment import environment_for
 
     kind, params, _ = CASES[name]
     out: dict[str, Any] = {"case": name, "kind": kind}
     if kind == "random":
+        # `build` is Game.explicit from arrays already in memory (what Oink's parse of the
+        # same game from a file compares with), not the numpy generation of the arrays.
+        arrays = random_arrays(params["n"], sys=params.get("sys"), acc=params.get("acc", 0.05))
         build_s, game = median_time(
-            lambda: random_game(params["n"], sys=params.get("sys"), acc=params.get("acc", 0.05)),
-            1 if params["n"] >= 10**7 else repeat,
+            lambda: ss.Game.explicit(**arrays), 1 if params["n"] >= 10**7 else repeat
         )
+        del arrays
     else:
         sc = scenario_for(params)
 
@@ -353,7 +363,59 @@ def run_case(name: str, repeat: int) -> dict[str, Any]:
         out.update(reference_peer(game, sol))
         out.update(spot_peer(game, sol))
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    if pg_out and kind != "planner" and game.num_edges <= OINK_MAX_EDGES:
+        # For the Oink peer (after the peak RSS: the text is not the case's memory).
+        game.to_pgsolver(pg_out)
+        np.save(pg_out + ".win.npy", sol.win)
+    out["load"] = os.getloadavg()[0]
     return out
+
+
+OINK_MAX_EDGES = 150_000_000  # the PGSolver text of win128 would take 2 GB
+#: Oink's configurations tried on every case; the best by Oink's own total solving time
+#: (which includes its preprocessing) is reported.
+OINK_CONFIGS: dict[str, list[str]] = {
+    "zlk": ["--zlk"],
+    "zlk -w 2": ["--zlk", "-w", "2"],
+    "zlkpp-std --no": ["--zlkpp-std", "--no"],
+    "npp --no": ["--npp", "--no"],
+    "fpj": ["--fpj"],
+}
+OINK_TIMEOUT_S = 300
+
+
+def oink_once(oink: str, flags: list[str], pg: str, sol: str | None) -> dict[str, float]:
+    """One fresh Oink process on the PGSolver file ``pg``: its parse and total solving time
+    (its own report), the solution written to ``sol`` if given."""
+    import re
+
+    cmd = [oink, *flags, pg] + ([sol] if sol else [])
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=OINK_TIMEOUT_S)
+    text = p.stdout + p.stderr
+    got = {
+        key: float(m.group(1))
+        for key, pat in (
+            ("parse", r"parsing took ([0-9.]+) sec"),
+            ("solve", r"total solving time: ([0-9.]+) sec"),
+        )
+        if (m := re.search(pat, text))
+    }
+    if p.returncode != 0 or len(got) != 2:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{text[-2000:]}")
+    return got
+
+
+def oink_win(sol: str, n: int) -> np.ndarray:
+    """Win₁ from an Oink solution file: the nodes below ``n`` that Even (the system) wins."""
+    win = np.zeros(n, dtype=bool)
+    with open(sol) as f:
+        next(f)
+        for line in f:
+            node, winner = line.split(None, 2)[:2]
+            q = int(node)
+            if q < n and winner.rstrip(";") == "0":
+                win[q] = True
+    return win
 
 
 def agree_case(name: str) -> dict[str, Any]:
@@ -422,6 +484,11 @@ GAME_COLUMNS = [
     "×ref",
     "Spot solve (s)",
     "×Spot",
+    "Oink best",
+    "Oink parse (s)",
+    "Oink solve (s)",
+    "×Oink",
+    "build ÷ Oink parse",
     "agree",
     "Win₁ ∋ q₀",
     "Win₁ %",
@@ -429,6 +496,7 @@ GAME_COLUMNS = [
     "agrees",
     "build+solve ×base",
     "RSS ×base",
+    "load",
     "note",
 ]
 PLANNER_COLUMNS = [
@@ -460,6 +528,24 @@ def fmt(v: Any, digits: int = 4) -> str:
     return str(v)
 
 
+def spread(r: dict[str, Any], value: Callable[[dict[str, Any]], float]) -> list[float]:
+    """``value`` of every run of the row ``r`` (the row itself for a single run)."""
+    return [value(x) for x in r.get("runs") or [r]]
+
+
+def fmt_runs(vals: list[float], digits: int = 4) -> str:
+    """A median with its min and max over the runs."""
+    m = statistics.median(vals)
+    if len(vals) < 2:
+        return fmt(m, digits)
+    return f"{fmt(m, digits)} ({fmt(min(vals), 3)}–{fmt(max(vals), 3)})"
+
+
+def oink_pairs(r: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, float]]]:
+    """Each sensynth run with the Oink run (best configuration) that followed it."""
+    return list(zip(r.get("runs") or [r], r.get("oink_runs") or []))
+
+
 def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float) -> str:
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
@@ -477,15 +563,32 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
         "python bench/run.py"
         + (" --quick" if args.quick else "")
         + (f" --cases {' '.join(args.cases)}" if args.cases else "")
+        + (f" --runs {args.runs}" if args.runs != 3 else "")
+        + (" --oink PATH" if args.oink else "")
     )
+    loads = [x["load"] for r in rows for x in r.get("runs") or [r] if "load" in x]
     lines = [
         "# Benchmarks",
         "",
         f"Produced by `{cmd}` at commit `{commit}` on {cpu}, {os.cpu_count()} cores, "
-        f"{mem:.0f} GiB, Python {platform.python_version()}; {elapsed:.0f} s in all. "
-        "Times are medians over repeats in one worker process per case; peers ran in the same "
-        "process, side by side. `build` is the arena plus product (Wumpus) or the game from "
-        "numpy arrays (random); `solve` is the Büchi solve alone. Ratios are peer time / "
+        f"{mem:.0f} GiB, Python {platform.python_version()}; {elapsed:.0f} s in all; load "
+        "average (1 min) "
+        + (f"{min(loads):.1f}–{max(loads):.1f} over the runs" if loads else "not recorded")
+        + f" (the `load` column: the median of the case's runs). Each case ran {args.runs} "
+        "time(s), one fresh worker process per run, the runs one after the other; a figure is "
+        "the median of the runs with their min–max in parentheses, each run's figure itself "
+        "the median over repeats inside its worker. The reference and Spot ran in the same "
+        "process, side by side. Oink (trolando/oink, built as below; the project ships none of "
+        "it) ran on the same game exported to PGSolver, every configuration of "
+        f"{', '.join(f'`{c}`' for c in OINK_CONFIGS)} in a fresh process right after each "
+        "sensynth run, so that both see the same load; `Oink best` is the configuration with "
+        "the least median total solving time (Oink's own figure, which includes its "
+        "preprocessing), `Oink parse` its parse of the text file, `×Oink` Oink's solve / "
+        "sensynth's, `build ÷ Oink parse` sensynth's build / Oink's parse (below 1: sensynth "
+        "builds faster), and `agree` includes Oink's Win₁. "
+        "`build` is the arena plus product (Wumpus) or `Game.explicit` from numpy arrays "
+        "already in memory (random: the numpy generation of the arrays is not counted); "
+        "`solve` is the Büchi solve alone. Ratios are peer time / "
         "sensynth time (higher is better for sensynth). `edges` says how the product keeps its "
         "edges: `stored` (CSR and reverse index) or `implicit` (computed from the arena and the "
         "automaton, docs/scale.md); `agrees` is whether the other representation, built and "
@@ -507,21 +610,32 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
         b = base.get(r["case"])
         ref = r.get("ref_solve_s")
         sp = r.get("spot_solve_s")
-        agree = [x for x in (r.get("ref_agrees"), r.get("spot_agrees")) if x is not None]
+        ok = r.get("oink_solve_s")
+        pairs = oink_pairs(r)
+        agree = [
+            x
+            for x in (r.get("ref_agrees"), r.get("spot_agrees"), r.get("oink_agrees"))
+            if x is not None
+        ]
         lines.append(
             row(
                 [
                     r["case"],
                     f"{r['states']:,}",
                     f"{r['edges']:,}",
-                    fmt(r["build_s"]),
-                    fmt(r["solve_s"]),
+                    fmt_runs(spread(r, lambda x: x["build_s"])),
+                    fmt_runs(spread(r, lambda x: x["solve_s"])),
                     f"{r['bytes_per_edge']:.1f}",
                     f"{r['peak_rss_mb']:.0f}",
                     fmt(ref) if ref else r.get("ref_note", "—"),
                     fmt(ref / r["solve_s"], 3) if ref else "—",
                     fmt(sp) if sp else r.get("spot_note", "—"),
                     fmt(sp / r["solve_s"], 3) if sp else "—",
+                    r.get("oink_config", r.get("oink_note", "—")),
+                    fmt_runs([o["parse"] for _, o in pairs]) if ok else "—",
+                    fmt_runs([o["solve"] for _, o in pairs]) if ok else "—",
+                    fmt_runs([o["solve"] / x["solve_s"] for x, o in pairs], 3) if ok else "—",
+                    fmt_runs([x["build_s"] / o["parse"] for x, o in pairs], 3) if ok else "—",
                     fmt(all(agree)) if agree else "—",
                     fmt(r["initial_winning"]),
                     f"{100 * r['win_fraction']:.1f}",
@@ -529,6 +643,7 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
                     fmt(r["agrees"]) if r.get("agrees") is not None else r.get("agrees_note", "—"),
                     fmt((b["build"] + b["solve"]) / (r["build_s"] + r["solve_s"]), 3) if b else "—",
                     fmt(b["rss"] / r["peak_rss_mb"], 3) if b else "—",
+                    fmt(r.get("load"), 2),
                     LOSING.get(r["case"], ""),
                 ]
             )
@@ -684,15 +799,79 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace, elapsed: float)
             "s",
         ),
     ]
+    targets += [
+        (
+            "10⁷-state random game (random1e7) built ≤ 1 s",
+            "random1e7",
+            lambda r: r["build_s"],
+            1.0,
+            "s",
+        ),
+    ]
     for desc, case, value, limit, unit in targets:
         if case in by:
-            v = value(by[case])
-            lines.append(row([desc, f"{v:.4g} {unit}", "yes" if v <= limit else "**no**"]))
+            vals = spread(by[case], value)
+            v = statistics.median(vals)
+            lines.append(row([desc, f"{fmt_runs(vals)} {unit}", "yes" if v <= limit else "**no**"]))
+    # Against Oink, run by run (each sensynth run with the Oink run that followed it).
+    oink_targets: list[tuple[str, str, Callable[[dict[str, Any], dict[str, float]], float]]] = [
+        (
+            f"{c} solved in ≤ 0.5× Oink's best total solving time",
+            c,
+            lambda x, o: x["solve_s"] / o["solve"],
+        )
+        for c in ("random1e6", "random1e7-sys70")
+    ] + [
+        (
+            f"{r['case']} built in ≤ 0.5× Oink's parse",
+            r["case"],
+            lambda x, o: x["build_s"] / o["parse"],
+        )
+        for r in rows
+        if r.get("oink_runs") and r["kind"] == "random"
+    ]
+    for desc, case, ratio in oink_targets:
+        if case in by and by[case].get("oink_runs"):
+            vals = [ratio(x, o) for x, o in oink_pairs(by[case])]
+            v = statistics.median(vals)
+            lines.append(row([desc, f"{fmt_runs(vals, 3)} ×", "yes" if v <= 0.5 else "**no**"]))
     lines.append("")
     if any(r["kind"] != "planner" for r in rows):
         lines += ["![scaling](img/scaling.png)", ""]
+    lines += OINK_SECTION
     lines += shield_section()
     return "\n".join(lines)
+
+
+OINK_SECTION = [
+    "## Oink",
+    "",
+    "`--oink PATH` runs [Oink](https://github.com/trolando/oink) as a peer; the project ships "
+    "nothing of it. Build it outside the project, in release mode, from a checkout of the "
+    "public repository. It needs CMake, a C++17 compiler and the Boost development packages "
+    "(on Debian: `apt-get install cmake libboost-filesystem-dev libboost-iostreams-dev "
+    "libboost-regex-dev libboost-system-dev libboost-random-dev`, or `libboost-all-dev`), and "
+    "Lace, which its CMakeLists.txt fetches with FetchContent at a pinned tag. The pin "
+    "matters: Lace 2 changed its API, and Oink's sources match the tag they pin (v2.0.3 at "
+    "the commit that moved to Lace 2, v1.4.1 before it). With network access:",
+    "",
+    "```",
+    "git clone https://github.com/trolando/oink && cd oink",
+    "cmake -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build --target oink -j",
+    "python bench/run.py --oink oink/build/oink",
+    "```",
+    "",
+    "Without it, check out the pinned Lace tag next to Oink and point FetchContent at it: "
+    "`cmake -B build -DCMAKE_BUILD_TYPE=Release -DFETCHCONTENT_SOURCE_DIR_LACE=../lace`. "
+    "The figures here were measured with Oink at `fea7cfa^` (the last commit on Lace 1, "
+    "PMTL added; the solvers used here are unchanged since) built against Lace v1.4.1. "
+    "Oink reads the PGSolver export of each game (`Game.to_pgsolver`, docs/formats.md: "
+    "Even is the system, priority 2 on accepting states, two sink nodes); its parse and "
+    "total solving time are its own figures (`parsing took`, `total solving time`), and its "
+    "Win₁ (the nodes below n that Even wins, from the solution file of the first run) is "
+    "compared with sensynth's.",
+    "",
+]
 
 
 def shield_section() -> list[str]:
@@ -716,6 +895,81 @@ def shield_section() -> list[str]:
     ]
 
 
+def merge_runs(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """One row for several runs of a case: numbers are the runs' medians (recursively in the
+    planner's per-mode figures), anything else the first run's; the runs are kept."""
+
+    def merge(vals: list[Any]) -> Any:
+        v0 = vals[0]
+        if isinstance(v0, dict):
+            return {k: merge([v[k] for v in vals if k in v]) for k in v0}
+        if isinstance(v0, (int, float)) and not isinstance(v0, bool):
+            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                m = statistics.median(vals)
+                return m if isinstance(v0, float) else v0
+        return v0
+
+    out = merge(runs)
+    out["runs"] = runs
+    return out
+
+
+def measure_case(name: str, repeat: int, runs: int, oink: str | None) -> dict[str, Any]:
+    """``runs`` fresh workers of the case, each followed by every Oink configuration in a
+    fresh process (alternating, so that both see the same load)."""
+    import shutil
+    import tempfile
+
+    tmp = Path(tempfile.mkdtemp(prefix="sensynth-bench-"))
+    pg = tmp / "game.pg"
+    rows: list[dict[str, Any]] = []
+    oink_runs: dict[str, list[dict[str, float]]] = {c: [] for c in OINK_CONFIGS}
+    oink_errors: dict[str, str] = {}
+    try:
+        for r in range(runs):
+            cmd = [sys.executable, __file__, "--worker", name, "--repeat", str(repeat)]
+            if oink and r == 0:
+                cmd += ["--pg-out", str(pg)]
+            p = subprocess.run(cmd, capture_output=True, text=True)
+            if p.returncode != 0:
+                raise RuntimeError(p.stderr)
+            rows.append(json.loads(p.stdout.strip().splitlines()[-1]))
+            if not (oink and pg.exists()):
+                continue
+            for cfg, flags in OINK_CONFIGS.items():
+                if cfg in oink_errors:
+                    continue
+                sol = str(tmp / f"{len(oink_runs[cfg])}-{cfg.replace(' ', '_')}.sol")
+                try:
+                    got = oink_once(oink, flags, str(pg), sol if r == 0 else None)
+                except (RuntimeError, subprocess.TimeoutExpired) as e:
+                    oink_errors[cfg] = str(e).splitlines()[0][:200]
+                    continue
+                got["load"] = os.getloadavg()[0]
+                oink_runs[cfg].append(got)
+        row = merge_runs(rows)
+        if oink and not pg.exists() and row["kind"] != "planner":
+            row["oink_note"] = f"skipped: {row['edges']:,} edges > cap {OINK_MAX_EDGES:,}"
+        done = {c: v for c, v in oink_runs.items() if len(v) == runs}
+        if done:
+            best = min(done, key=lambda c: statistics.median(x["solve"] for x in done[c]))
+            win = np.load(str(pg) + ".win.npy")
+            sol = tmp / f"0-{best.replace(' ', '_')}.sol"
+            row.update(
+                oink_config=best,
+                oink_runs=done[best],
+                oink_parse_s=statistics.median(x["parse"] for x in done[best]),
+                oink_solve_s=statistics.median(x["solve"] for x in done[best]),
+                oink_all={c: statistics.median(x["solve"] for x in v) for c, v in done.items()},
+                oink_agrees=bool(np.array_equal(oink_win(str(sol), len(win)), win)),
+            )
+        if oink_errors:
+            row["oink_errors"] = oink_errors
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return row
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -730,11 +984,26 @@ def main() -> int:
         "--cases: benchmarks-quick.md in the current directory, so a partial run never "
         "overwrites the record)",
     )
+    ap.add_argument(
+        "--runs",
+        type=int,
+        default=3,
+        help="fresh worker processes per case, one after the other (default 3); the report "
+        "gives the median of the runs with their min and max",
+    )
+    ap.add_argument(
+        "--oink",
+        metavar="PATH",
+        help="an Oink binary (trolando/oink, built as docs/benchmarks.md says): run as a peer "
+        "on each game exported to PGSolver, every configuration in a fresh process after each "
+        "sensynth run, the best one reported",
+    )
     ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--pg-out", help=argparse.SUPPRESS)
     ap.add_argument("--agree-worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        print(json.dumps(run_case(args.worker, args.repeat)))
+        print(json.dumps(run_case(args.worker, args.repeat, args.pg_out)))
         return 0
     if args.agree_worker:
         print(json.dumps(agree_case(args.agree_worker)))
@@ -751,15 +1020,11 @@ def main() -> int:
     t0 = time.perf_counter()
     for n in names:
         print(f"running {n} ...", file=sys.stderr, flush=True)
-        p = subprocess.run(
-            [sys.executable, __file__, "--worker", n, "--repeat", str(repeat)],
-            capture_output=True,
-            text=True,
-        )
-        if p.returncode != 0:
-            print(p.stderr, file=sys.stderr)
+        try:
+            row = measure_case(n, repeat, max(1, args.runs), args.oink)
+        except RuntimeError as e:
+            print(e, file=sys.stderr)
             return 1
-        row = json.loads(p.stdout.strip().splitlines()[-1])
         if row["kind"] != "planner":
             a = subprocess.run(
                 [sys.executable, __file__, "--agree-worker", n], capture_output=True, text=True
