@@ -48,6 +48,8 @@ trait Word: Send + Sync {
     const DONE: u32 = Self::OUT - 2;
     /// An opponent state whose counter is computed at its first visit (closed domains).
     const UNSEEN: u32 = Self::OUT - 3;
+    /// log₂ of the states per block of [`blocked_round`]: a block's words take 256 KiB.
+    const BLOCK_BITS: u32;
     fn zero() -> Self;
     fn get(&mut self) -> u32;
     fn set(&mut self, v: u32);
@@ -58,6 +60,7 @@ trait Word: Send + Sync {
 
 impl Word for AtomicU32 {
     const OUT: u32 = u32::MAX;
+    const BLOCK_BITS: u32 = 16;
     fn zero() -> Self {
         AtomicU32::new(0)
     }
@@ -85,6 +88,7 @@ impl Word for AtomicU32 {
 
 impl Word for AtomicU8 {
     const OUT: u32 = u8::MAX as u32;
+    const BLOCK_BITS: u32 = 18;
     fn zero() -> Self {
         AtomicU8::new(0)
     }
@@ -114,6 +118,21 @@ impl Word for AtomicU8 {
 
 /// Frontiers smaller than this are processed on one thread.
 const PARALLEL_FRONTIER: usize = 1 << 14;
+
+/// Games with at least this many states visit large frontiers by blocks ([`blocked_round`]):
+/// below, the words stay in the cache anyway.
+const BLOCKED_STATES: usize = 1 << 18;
+
+thread_local! {
+    /// [`BLOCKED_STATES`], or what a test of this thread set.
+    static BLOCKED_STATES_NOW: std::cell::Cell<usize> = const { std::cell::Cell::new(BLOCKED_STATES) };
+}
+
+/// Take the blocked path on games of at least `states` states on this thread (`None`: the
+/// default); for tests, so that small games take every path.
+pub fn set_blocked_states(states: Option<usize>) {
+    BLOCKED_STATES_NOW.with(|b| b.set(states.unwrap_or(BLOCKED_STATES)));
+}
 
 /// Reusable buffers of [`attract`].
 #[derive(Default)]
@@ -154,6 +173,113 @@ fn visit<W: Word>(word: &mut W, fresh: impl FnOnce() -> u32) -> bool {
         word.set(v - 1);
         false
     }
+}
+
+/// [`visit`] through a shared reference, by the only thread touching the word at the time
+/// (see [`blocked_round`]): plain loads and stores.
+#[inline]
+fn visit_owned<W: Word>(word: &W, fresh: impl FnOnce() -> u32) -> bool {
+    let mut v = word.load();
+    if v == W::UNSEEN {
+        v = fresh();
+    }
+    if v == W::OUT || v == W::DONE || v == 0 {
+        word.store(v);
+        false
+    } else if v == W::PLAYER || v == 1 {
+        word.store(W::DONE);
+        true
+    } else {
+        word.store(v - 1);
+        false
+    }
+}
+
+/// One round of a large frontier, blocked: the predecessors of the frontier are first
+/// gathered into one list per block of 2^`W::BLOCK_BITS` consecutive states (each thread a
+/// part of the frontier), then each thread visits the predecessors of its own blocks. The
+/// words of a block stay in L2 while it is visited, where visiting the predecessors as they
+/// come is one cache miss each (the predecessors of a random graph are scattered over all
+/// the words); and since every word is visited by one thread only, no atomic operation is
+/// needed. The states claimed are the same as with any other order (a state joins round
+/// i + 1 iff round i's frontier completes its condition); the caller sorts them.
+fn blocked_round<W: Word>(
+    game: &Game,
+    domain: &StateSet,
+    count: &[W],
+    frontier: &[u32],
+    threads: usize,
+    next: &mut Vec<u32>,
+) {
+    let n = game.num_states();
+    let shift = W::BLOCK_BITS;
+    let blocks = (n >> shift) + 1;
+    let threads = threads.max(1);
+    let size = frontier.len().div_ceil(threads).max(1);
+    let gathered: Vec<Vec<Vec<u32>>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = frontier
+            .chunks(size)
+            .map(|part| {
+                scope.spawn(move || {
+                    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); blocks];
+                    for &q in part {
+                        game.rev
+                            .for_each_pred(q, |p| lists[(p >> shift) as usize].push(p));
+                    }
+                    lists
+                })
+            })
+            .collect();
+        handles.into_iter().map(join).collect()
+    });
+    // Blocks split into contiguous runs with about equal numbers of visits.
+    let sizes: Vec<usize> = (0..blocks)
+        .map(|b| gathered.iter().map(|l| l[b].len()).sum())
+        .collect();
+    let total: usize = sizes.iter().sum();
+    let mut cuts = vec![0usize];
+    let mut acc = 0usize;
+    for (b, &k) in sizes.iter().enumerate() {
+        acc += k;
+        if cuts.len() < threads && acc * threads >= total * cuts.len() {
+            cuts.push(b + 1);
+        }
+    }
+    cuts.push(blocks);
+    cuts.dedup();
+    let claimed: Vec<Vec<u32>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = cuts
+            .windows(2)
+            .map(|w| {
+                let (b0, b1) = (w[0], w[1]);
+                let gathered = &gathered;
+                scope.spawn(move || {
+                    let mut mine = Vec::new();
+                    for b in b0..b1 {
+                        for lists in gathered {
+                            for &p in &lists[b] {
+                                if visit_owned(&count[p as usize], || {
+                                    successors_in(game, domain, p)
+                                }) {
+                                    mine.push(p);
+                                }
+                            }
+                        }
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles.into_iter().map(join).collect()
+    });
+    for mine in claimed {
+        next.extend(mine);
+    }
+}
+
+/// A thread's result, its panic resumed.
+fn join<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
 }
 
 /// One predecessor visit shared between threads: true for the one thread that claims `p`.
@@ -417,6 +543,7 @@ pub fn attract_impl(
         counting,
         threads,
         parallel_frontier,
+        blocked_states: BLOCKED_STATES_NOW.with(|b| b.get()),
     };
     if ws.small.is_empty() && n > 0 {
         let mut count = std::mem::take(&mut ws.count);
@@ -440,6 +567,8 @@ struct Args<'a> {
     counting: Counting,
     threads: usize,
     parallel_frontier: usize,
+    /// [`BLOCKED_STATES`] (0 in tests, to take the blocked path on small games).
+    blocked_states: usize,
 }
 
 /// The body of [`attract_impl`] on words of type `W` (`ws`'s own words are not used).
@@ -458,6 +587,7 @@ fn run<W: Word>(
         counting,
         threads,
         parallel_frontier,
+        blocked_states,
     } = *args;
     let n = game.num_states();
     let g = &game.graph.graph;
@@ -534,7 +664,9 @@ fn run<W: Word>(
                 ws.next.push(q);
             }
         }
-        if threads > 1 && ws.frontier.len() >= parallel_frontier.max(1) {
+        if n >= blocked_states && ws.frontier.len() >= parallel_frontier.max(1) {
+            blocked_round(game, domain, count, &ws.frontier, threads, &mut ws.next);
+        } else if threads > 1 && ws.frontier.len() >= parallel_frontier.max(1) {
             let size = ws.frontier.len().div_ceil(threads);
             let count = &*count;
             let claimed: Vec<Vec<u32>> = std::thread::scope(|scope| {
@@ -708,7 +840,14 @@ mod tests {
             };
             for player in [Player::System, Player::Environment] {
                 let expect = naive(&g, player, &t, &d);
-                for (threads, frontier) in [(1, usize::MAX), (2, 1)] {
+                for (threads, frontier, blocked) in [
+                    (1, usize::MAX, false),
+                    (2, 1, false),
+                    (1, 1, true),
+                    (2, 1, true),
+                    (3, 4, true),
+                ] {
+                    set_blocked_states(blocked.then_some(0));
                     let mut ws = Workspace::default();
                     let (mut set, mut layer) = (StateSet::new(0), vec![]);
                     let k = attract_with(
@@ -724,10 +863,11 @@ mod tests {
                         frontier,
                     );
                     assert_eq!(ws.small.is_empty(), hubs && n > 0);
+                    set_blocked_states(None);
                     assert_eq!(
                         (&set, &layer, k),
                         (&expect.0, &expect.1, expect.2),
-                        "{round}"
+                        "{round} threads {threads} blocked {blocked}"
                     );
                 }
             }

@@ -273,19 +273,40 @@ fn strategy_and_allow(
     rank: &[u32],
 ) -> (Vec<Option<NonZeroU32>>, StateSet) {
     let (n, m) = (game.num_states(), game.graph.graph.num_edges());
+    debug_assert!((0..n).all(|q| (rank[q] != u32::MAX) == z.contains(q)));
     let lost = n - z.count();
     // Reading the rows of the losing states' predecessors costs about lost · (m / n)² edge
     // reads against m for a pass over every row.
     let avg = m as u64 / n.max(1) as u64 + 1;
     let by_complement = (lost as u64).saturating_mul(avg * avg).saturating_mul(8) <= m as u64;
-    strategy_and_allow_with(game, z, rank, by_complement)
+    // The ranks of the targets are read at random: in a byte or two per state when they fit,
+    // a table four or two times smaller, which stays in the cache on games of millions of
+    // states (u32::MAX, outside Win₁, becomes the type's MAX, never read: only the ranks of
+    // targets in Win₁ are).
+    let top = (0..n).filter(|&q| z.contains(q)).map(|q| rank[q]).max();
+    let narrow = m >= 1 << 20;
+    match top {
+        Some(t) if narrow && t < u8::MAX as u32 => {
+            let r: Vec<u8> = rank.iter().map(|&x| x.min(u8::MAX as u32) as u8).collect();
+            strategy_and_allow_with(game, z, &r, u8::MAX as u32, by_complement)
+        }
+        Some(t) if narrow && t < u16::MAX as u32 => {
+            let r: Vec<u16> = rank
+                .iter()
+                .map(|&x| x.min(u16::MAX as u32) as u16)
+                .collect();
+            strategy_and_allow_with(game, z, &r, u16::MAX as u32, by_complement)
+        }
+        _ => strategy_and_allow_with(game, z, rank, u32::MAX, by_complement),
+    }
 }
 
 /// [`strategy_and_allow`], allow by the complement or not as `by_complement` says.
-fn strategy_and_allow_with(
+fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
     game: &Game,
     z: &StateSet,
-    rank: &[u32],
+    rank: &[R],
+    outside: u32,
     by_complement: bool,
 ) -> (Vec<Option<NonZeroU32>>, StateSet) {
     let n = game.num_states();
@@ -342,27 +363,33 @@ fn strategy_and_allow_with(
             // Rows are sorted by action and a system state of layer i > 0 has no successor
             // below layer i − 1 (it would have joined earlier): its first successor of layer
             // i − 1 is WS, and the rest of the row is needed only for allow.
-            let below = if by_complement && rank[q as usize] > 0 {
-                rank[q as usize] - 1
-            } else {
-                u32::MAX
-            };
+            let own: u32 = if sys { rank[q as usize].into() } else { 0 };
+            let below = if own > 0 { own - 1 } else { u32::MAX };
             let mut best: Option<(u32, u32)> = None;
+            let mut found = !sys;
             for (e, act, d) in g.out(q) {
-                if z.contains(d as usize) {
-                    if !by_complement {
-                        let k = e - first;
-                        words[k >> 6] |= 1u64 << (k & 63);
-                    }
-                    if sys {
-                        let r = rank[d as usize];
+                // Until WS is found the rank says whether the target is in Win₁ (it has a rank
+                // iff it is: Y = Z at the fixed point), one random read instead of two.
+                let inside = if found {
+                    z.contains(d as usize)
+                } else {
+                    let r: u32 = rank[d as usize].into();
+                    if r != outside {
                         if best.is_none_or(|(br, _)| r < br) {
                             best = Some((r, act));
                         }
                         if r == below {
-                            break;
+                            if by_complement {
+                                break;
+                            }
+                            found = true;
                         }
                     }
+                    r != outside
+                };
+                if inside && !by_complement {
+                    let k = e - first;
+                    words[k >> 6] |= 1u64 << (k & 63);
                 }
             }
             if let Some((_, act)) = best {
@@ -419,9 +446,13 @@ mod tests {
             let rank: Vec<u32> = (0..n as u32)
                 .map(|q| sol.rank(q).unwrap_or(u32::MAX))
                 .collect();
-            for by_complement in [false, true] {
-                let (strategy, allowed) =
-                    strategy_and_allow_with(&game, &sol.win, &rank, by_complement);
+            let rank8: Vec<u8> = rank.iter().map(|&r| r.min(255) as u8).collect();
+            for (by_complement, narrow) in [(false, false), (true, false), (false, true)] {
+                let (strategy, allowed) = if narrow {
+                    strategy_and_allow_with(&game, &sol.win, &rank8, 255, by_complement)
+                } else {
+                    strategy_and_allow_with(&game, &sol.win, &rank, u32::MAX, by_complement)
+                };
                 for q in 0..n as u32 {
                     let mut best: Option<(u32, u32)> = None;
                     for e in g.edges(q) {
