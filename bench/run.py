@@ -300,7 +300,9 @@ def python_loop_us(game, sol, steps: int = 3000) -> float:
     return 1e6 * total_s / total_calls
 
 
-def run_case(name: str, repeat: int, pg_out: str | None = None) -> dict[str, Any]:
+def run_case(
+    name: str, repeat: int, pg_out: str | None = None, peers: bool = True
+) -> dict[str, Any]:
     import sensynth as ss
     from sensynth.gridworld.experiment import environment_for
 
@@ -359,7 +361,7 @@ def run_case(name: str, repeat: int, pg_out: str | None = None) -> dict[str, Any
             t = time.perf_counter()
             ss.simulate(game, sol, steps=sc.steps, seed=0, mode=mode, env=environment_for(sc, game))
             out[mode]["run_s"] = time.perf_counter() - t
-    else:
+    elif peers:
         out.update(reference_peer(game, sol))
         out.update(spot_peer(game, sol))
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -930,6 +932,9 @@ def measure_case(name: str, repeat: int, runs: int, oink: str | None) -> dict[st
             cmd = [sys.executable, __file__, "--worker", name, "--repeat", str(repeat)]
             if oink and r == 0:
                 cmd += ["--pg-out", str(pg)]
+            if r > 0:
+                # The in-process peers (reference, Spot) run in the first run only.
+                cmd += ["--no-peers"]
             p = subprocess.run(cmd, capture_output=True, text=True)
             if p.returncode != 0:
                 raise RuntimeError(p.stderr)
@@ -1000,10 +1005,11 @@ def main() -> int:
     )
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("--pg-out", help=argparse.SUPPRESS)
+    ap.add_argument("--no-peers", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--agree-worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        print(json.dumps(run_case(args.worker, args.repeat, args.pg_out)))
+        print(json.dumps(run_case(args.worker, args.repeat, args.pg_out, not args.no_peers)))
         return 0
     if args.agree_worker:
         print(json.dumps(agree_case(args.agree_worker)))
