@@ -346,6 +346,18 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
     }
     bounds.push(n);
     let mut strategy = vec![None; n];
+    // Rows that need the ranks of their targets: those of the system inside Win₁, and of the
+    // states outside it that may have moves into it (the environment's, nature's, the doomed
+    // ones). Win₁ traps the environment and nature (every move of their states in it stays
+    // in it), and a system state outside it that is not doomed has no move into it (it would
+    // win).
+    let needs_lookup = |q: u32, owner: Player, in_z: bool| {
+        if owner == Player::System {
+            in_z || game.is_doomed(q)
+        } else {
+            !in_z
+        }
+    };
     let work = |a: usize, b: usize, mine: &mut [Option<NonZeroU32>]| -> (usize, Vec<u64>) {
         let first = offsets[a] as usize & !63;
         let last = offsets[b] as usize;
@@ -354,29 +366,73 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
         } else {
             vec![0u64; (last - first).div_ceil(64)]
         };
-        for q in a..b {
-            let q = q as u32;
-            let sys = game.owner(q) == Player::System && z.contains(q as usize);
-            if by_complement && !sys {
-                continue;
+        // Rows in batches of about BATCH edges: the ranks of a batch's targets are loaded
+        // first, in a loop of independent reads that the processor overlaps (they are cache
+        // misses on a large game), then the batch's rows are decided from them.
+        const BATCH: usize = 512;
+        let (mut acts, mut ranks): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+        let mut qa = a;
+        while qa < b {
+            let e0 = offsets[qa] as usize;
+            let mut qb = qa + 1;
+            while qb < b && offsets[qb + 1] as usize - e0 <= BATCH {
+                qb += 1;
             }
-            // Rows are sorted by action and a system state of layer i > 0 has no successor
-            // below layer i − 1 (it would have joined earlier): its first successor of layer
-            // i − 1 is WS, and the rest of the row is needed only for allow.
-            let own: u32 = if sys { rank[q as usize].into() } else { 0 };
-            let below = if own > 0 { own - 1 } else { u32::MAX };
-            let mut best: Option<(u32, u32)> = None;
-            let mut found = !sys;
-            for (e, act, d) in g.out(q) {
-                // Until WS is found the rank says whether the target is in Win₁ (it has a rank
-                // iff it is: Y = Z at the fixed point), one random read instead of two.
-                let inside = if found {
-                    z.contains(d as usize)
-                } else {
-                    let r: u32 = rank[d as usize].into();
-                    if r != outside {
+            acts.clear();
+            ranks.clear();
+            acts.resize(offsets[qb] as usize - e0, 0);
+            ranks.resize(offsets[qb] as usize - e0, outside);
+            for q in qa..qb {
+                let q = q as u32;
+                let (owner, in_z) = (game.owner(q), z.contains(q as usize));
+                let sys = owner == Player::System && in_z;
+                if (by_complement && !sys) || !needs_lookup(q, owner, in_z) {
+                    continue;
+                }
+                for (e, act, d) in g.out(q) {
+                    acts[e - e0] = act;
+                    ranks[e - e0] = rank[d as usize].into();
+                }
+            }
+            for q in qa..qb {
+                let q = q as u32;
+                let (owner, in_z) = (game.owner(q), z.contains(q as usize));
+                let sys = owner == Player::System && in_z;
+                if by_complement && !sys {
+                    continue;
+                }
+                if !needs_lookup(q, owner, in_z) {
+                    // Win₁ traps the environment and nature: all of their moves from it stay
+                    // in it (and no move of a system state outside it enters it).
+                    debug_assert!(g.out(q).all(|(_, _, d)| z.contains(d as usize) == in_z));
+                    if in_z && !by_complement {
+                        for e in g.edges(q) {
+                            let k = e - first;
+                            words[k >> 6] |= 1u64 << (k & 63);
+                        }
+                    }
+                    continue;
+                }
+                // Rows are sorted by action and a system state of layer i > 0 has no
+                // successor below layer i − 1 (it would have joined earlier): its first
+                // successor of layer i − 1 is WS. A target has a rank iff it is in Win₁
+                // (Y = Z at the fixed point), so the rank also decides allow.
+                let own: u32 = if sys { rank[q as usize].into() } else { 0 };
+                let below = if own > 0 { own - 1 } else { u32::MAX };
+                let mut best: Option<(u32, u32)> = None;
+                let mut found = !sys;
+                for e in g.edges(q) {
+                    let r = ranks[e - e0];
+                    if r == outside {
+                        continue;
+                    }
+                    if !by_complement {
+                        let k = e - first;
+                        words[k >> 6] |= 1u64 << (k & 63);
+                    }
+                    if !found {
                         if best.is_none_or(|(br, _)| r < br) {
-                            best = Some((r, act));
+                            best = Some((r, acts[e - e0]));
                         }
                         if r == below {
                             if by_complement {
@@ -385,16 +441,12 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
                             found = true;
                         }
                     }
-                    r != outside
-                };
-                if inside && !by_complement {
-                    let k = e - first;
-                    words[k >> 6] |= 1u64 << (k & 63);
+                }
+                if let Some((_, act)) = best {
+                    mine[(q as usize) - a] = pack(Some(act));
                 }
             }
-            if let Some((_, act)) = best {
-                mine[(q as usize) - a] = pack(Some(act));
-            }
+            qa = qb;
         }
         (first, words)
     };
