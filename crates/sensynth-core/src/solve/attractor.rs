@@ -664,7 +664,12 @@ fn run<W: Word>(
                 ws.next.push(q);
             }
         }
-        if n >= blocked_states && ws.frontier.len() >= parallel_frontier.max(1) {
+        // Not on an implicit product: its predecessors are computed, and its words (a byte
+        // per state) were measured to gain nothing from blocks (win64 slower).
+        if n >= blocked_states
+            && !game.rev.is_implicit()
+            && ws.frontier.len() >= parallel_frontier.max(1)
+        {
             blocked_round(game, domain, count, &ws.frontier, threads, &mut ws.next);
         } else if threads > 1 && ws.frontier.len() >= parallel_frontier.max(1) {
             let size = ws.frontier.len().div_ceil(threads);

@@ -389,9 +389,19 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
                 if (by_complement && !sys) || !needs_lookup(q, owner, in_z) {
                     continue;
                 }
+                let below = match rank[q as usize].into() {
+                    r if sys && by_complement && r > 0 => r - 1,
+                    _ => u32::MAX,
+                };
                 for (e, act, d) in g.out(q) {
+                    let r = rank[d as usize].into();
                     acts[e - e0] = act;
-                    ranks[e - e0] = rank[d as usize].into();
+                    ranks[e - e0] = r;
+                    if r == below && r != outside {
+                        // The rest of the row is not read (below): on an implicit product
+                        // reading it would compute its targets.
+                        break;
+                    }
                 }
             }
             for q in qa..qb {
