@@ -888,7 +888,13 @@ mod tests {
     #[test]
     fn reverse_index_matches_the_definition_on_every_thread_count() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for (n, max_deg) in [(1usize, 3u32), (50, 4), (3000, 6), (70_000, 7), (200_000, 3)] {
+        for (n, max_deg) in [
+            (1usize, 3u32),
+            (50, 4),
+            (3000, 6),
+            (70_000, 7),
+            (200_000, 3),
+        ] {
             let (src, act, dst) = random_csr(&mut rng, n, max_deg);
             let g = Csr::from_edges(n, &src, &act, &dst, |_, a| a.to_string()).unwrap();
             let want = naive_reverse(g.offsets(), g.targets());

@@ -664,10 +664,11 @@ fn run<W: Word>(
                 ws.next.push(q);
             }
         }
-        // Not on an implicit product: its predecessors are computed, and its words (a byte
-        // per state) were measured to gain nothing from blocks (win64 slower).
+        // Not on products: their states are numbered breadth-first, so a frontier's
+        // predecessors are already close together, and blocks were measured slower there
+        // (win16 stored, win64 implicit); explicit games, random ones above all, gain.
         if n >= blocked_states
-            && !game.rev.is_implicit()
+            && (game.origin.is_none() || blocked_states == 0)
             && ws.frontier.len() >= parallel_frontier.max(1)
         {
             blocked_round(game, domain, count, &ws.frontier, threads, &mut ws.next);

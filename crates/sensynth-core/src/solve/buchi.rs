@@ -284,7 +284,8 @@ fn strategy_and_allow(
     // states (u32::MAX, outside Win₁, becomes the type's MAX, never read: only the ranks of
     // targets in Win₁ are).
     let top = (0..n).filter(|&q| z.contains(q)).map(|q| rank[q]).max();
-    let narrow = m >= 1 << 20;
+    // (Not on products: their rows read targets close together, the table is cached anyway.)
+    let narrow = m >= 1 << 20 && game.origin.is_none();
     match top {
         Some(t) if narrow && t < u8::MAX as u32 => {
             let r: Vec<u8> = rank.iter().map(|&x| x.min(u8::MAX as u32) as u8).collect();
