@@ -370,6 +370,46 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
         // Rows in batches of about BATCH edges: the ranks of a batch's targets are loaded
         // first, in a loop of independent reads that the processor overlaps (they are cache
         // misses on a large game), then the batch's rows are decided from them.
+        if game.origin.is_some() {
+            // Products: their rows read targets close together (states numbered breadth-first)
+            // and an implicit product computes its targets as it reads; the row loop as it
+            // was, stopping at WS in the complement route.
+            for q in a..b {
+                let q = q as u32;
+                let sys = game.owner(q) == Player::System && z.contains(q as usize);
+                if by_complement && !sys {
+                    continue;
+                }
+                let own: u32 = rank[q as usize].into();
+                let below = if by_complement && sys && own > 0 {
+                    own - 1
+                } else {
+                    u32::MAX
+                };
+                let mut best: Option<(u32, u32)> = None;
+                for (e, act, d) in g.out(q) {
+                    if z.contains(d as usize) {
+                        if !by_complement {
+                            let k = e - first;
+                            words[k >> 6] |= 1u64 << (k & 63);
+                        }
+                        if sys {
+                            let r: u32 = rank[d as usize].into();
+                            if best.is_none_or(|(br, _)| r < br) {
+                                best = Some((r, act));
+                            }
+                            if r == below {
+                                break;
+                            }
+                        }
+                    }
+                }
+                if let Some((_, act)) = best {
+                    mine[(q as usize) - a] = pack(Some(act));
+                }
+            }
+            return (first, words);
+        }
         const BATCH: usize = 512;
         let (mut acts, mut ranks): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
         let mut qa = a;
