@@ -273,19 +273,41 @@ fn strategy_and_allow(
     rank: &[u32],
 ) -> (Vec<Option<NonZeroU32>>, StateSet) {
     let (n, m) = (game.num_states(), game.graph.graph.num_edges());
+    debug_assert!((0..n).all(|q| (rank[q] != u32::MAX) == z.contains(q)));
     let lost = n - z.count();
     // Reading the rows of the losing states' predecessors costs about lost · (m / n)² edge
     // reads against m for a pass over every row.
     let avg = m as u64 / n.max(1) as u64 + 1;
     let by_complement = (lost as u64).saturating_mul(avg * avg).saturating_mul(8) <= m as u64;
-    strategy_and_allow_with(game, z, rank, by_complement)
+    // The ranks of the targets are read at random: in a byte or two per state when they fit,
+    // a table four or two times smaller, which stays in the cache on games of millions of
+    // states (u32::MAX, outside Win₁, becomes the type's MAX, never read: only the ranks of
+    // targets in Win₁ are).
+    let top = (0..n).filter(|&q| z.contains(q)).map(|q| rank[q]).max();
+    // (Not on products: their rows read targets close together, the table is cached anyway.)
+    let narrow = m >= 1 << 20 && game.origin.is_none();
+    match top {
+        Some(t) if narrow && t < u8::MAX as u32 => {
+            let r: Vec<u8> = rank.iter().map(|&x| x.min(u8::MAX as u32) as u8).collect();
+            strategy_and_allow_with(game, z, &r, u8::MAX as u32, by_complement)
+        }
+        Some(t) if narrow && t < u16::MAX as u32 => {
+            let r: Vec<u16> = rank
+                .iter()
+                .map(|&x| x.min(u16::MAX as u32) as u16)
+                .collect();
+            strategy_and_allow_with(game, z, &r, u16::MAX as u32, by_complement)
+        }
+        _ => strategy_and_allow_with(game, z, rank, u32::MAX, by_complement),
+    }
 }
 
 /// [`strategy_and_allow`], allow by the complement or not as `by_complement` says.
-fn strategy_and_allow_with(
+fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
     game: &Game,
     z: &StateSet,
-    rank: &[u32],
+    rank: &[R],
+    outside: u32,
     by_complement: bool,
 ) -> (Vec<Option<NonZeroU32>>, StateSet) {
     let n = game.num_states();
@@ -325,6 +347,18 @@ fn strategy_and_allow_with(
     }
     bounds.push(n);
     let mut strategy = vec![None; n];
+    // Rows that need the ranks of their targets: those of the system inside Win₁, and of the
+    // states outside it that may have moves into it (the environment's, nature's, the doomed
+    // ones). Win₁ traps the environment and nature (every move of their states in it stays
+    // in it), and a system state outside it that is not doomed has no move into it (it would
+    // win).
+    let needs_lookup = |q: u32, owner: Player, in_z: bool| {
+        if owner == Player::System {
+            in_z || game.is_doomed(q)
+        } else {
+            !in_z
+        }
+    };
     let work = |a: usize, b: usize, mine: &mut [Option<NonZeroU32>]| -> (usize, Vec<u64>) {
         let first = offsets[a] as usize & !63;
         let last = offsets[b] as usize;
@@ -333,41 +367,137 @@ fn strategy_and_allow_with(
         } else {
             vec![0u64; (last - first).div_ceil(64)]
         };
-        for q in a..b {
-            let q = q as u32;
-            let sys = game.owner(q) == Player::System && z.contains(q as usize);
-            if by_complement && !sys {
-                continue;
+        // Rows in batches of about BATCH edges: the ranks of a batch's targets are loaded
+        // first, in a loop of independent reads that the processor overlaps (they are cache
+        // misses on a large game), then the batch's rows are decided from them.
+        if game.origin.is_some() {
+            // Products: their rows read targets close together (states numbered breadth-first)
+            // and an implicit product computes its targets as it reads; the row loop as it
+            // was, stopping at WS in the complement route.
+            for q in a..b {
+                let q = q as u32;
+                let sys = game.owner(q) == Player::System && z.contains(q as usize);
+                if by_complement && !sys {
+                    continue;
+                }
+                let own: u32 = rank[q as usize].into();
+                let below = if by_complement && sys && own > 0 {
+                    own - 1
+                } else {
+                    u32::MAX
+                };
+                let mut best: Option<(u32, u32)> = None;
+                for (e, act, d) in g.out(q) {
+                    if z.contains(d as usize) {
+                        if !by_complement {
+                            let k = e - first;
+                            words[k >> 6] |= 1u64 << (k & 63);
+                        }
+                        if sys {
+                            let r: u32 = rank[d as usize].into();
+                            if best.is_none_or(|(br, _)| r < br) {
+                                best = Some((r, act));
+                            }
+                            if r == below {
+                                break;
+                            }
+                        }
+                    }
+                }
+                if let Some((_, act)) = best {
+                    mine[(q as usize) - a] = pack(Some(act));
+                }
             }
-            // Rows are sorted by action and a system state of layer i > 0 has no successor
-            // below layer i − 1 (it would have joined earlier): its first successor of layer
-            // i − 1 is WS, and the rest of the row is needed only for allow.
-            let below = if by_complement && rank[q as usize] > 0 {
-                rank[q as usize] - 1
-            } else {
-                u32::MAX
-            };
-            let mut best: Option<(u32, u32)> = None;
-            for (e, act, d) in g.out(q) {
-                if z.contains(d as usize) {
+            return (first, words);
+        }
+        const BATCH: usize = 512;
+        let (mut acts, mut ranks): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+        let mut qa = a;
+        while qa < b {
+            let e0 = offsets[qa] as usize;
+            let mut qb = qa + 1;
+            while qb < b && offsets[qb + 1] as usize - e0 <= BATCH {
+                qb += 1;
+            }
+            acts.clear();
+            ranks.clear();
+            acts.resize(offsets[qb] as usize - e0, 0);
+            ranks.resize(offsets[qb] as usize - e0, outside);
+            for q in qa..qb {
+                let q = q as u32;
+                let (owner, in_z) = (game.owner(q), z.contains(q as usize));
+                let sys = owner == Player::System && in_z;
+                if (by_complement && !sys) || !needs_lookup(q, owner, in_z) {
+                    continue;
+                }
+                let below = match rank[q as usize].into() {
+                    r if sys && by_complement && r > 0 => r - 1,
+                    _ => u32::MAX,
+                };
+                for (e, act, d) in g.out(q) {
+                    let r = rank[d as usize].into();
+                    acts[e - e0] = act;
+                    ranks[e - e0] = r;
+                    if r == below && r != outside {
+                        // The rest of the row is not read (below): on an implicit product
+                        // reading it would compute its targets.
+                        break;
+                    }
+                }
+            }
+            for q in qa..qb {
+                let q = q as u32;
+                let (owner, in_z) = (game.owner(q), z.contains(q as usize));
+                let sys = owner == Player::System && in_z;
+                if by_complement && !sys {
+                    continue;
+                }
+                if !needs_lookup(q, owner, in_z) {
+                    // Win₁ traps the environment and nature: all of their moves from it stay
+                    // in it (and no move of a system state outside it enters it).
+                    debug_assert!(g.out(q).all(|(_, _, d)| z.contains(d as usize) == in_z));
+                    if in_z && !by_complement {
+                        for e in g.edges(q) {
+                            let k = e - first;
+                            words[k >> 6] |= 1u64 << (k & 63);
+                        }
+                    }
+                    continue;
+                }
+                // Rows are sorted by action and a system state of layer i > 0 has no
+                // successor below layer i − 1 (it would have joined earlier): its first
+                // successor of layer i − 1 is WS. A target has a rank iff it is in Win₁
+                // (Y = Z at the fixed point), so the rank also decides allow.
+                let own: u32 = if sys { rank[q as usize].into() } else { 0 };
+                let below = if own > 0 { own - 1 } else { u32::MAX };
+                let mut best: Option<(u32, u32)> = None;
+                let mut found = !sys;
+                for e in g.edges(q) {
+                    let r = ranks[e - e0];
+                    if r == outside {
+                        continue;
+                    }
                     if !by_complement {
                         let k = e - first;
                         words[k >> 6] |= 1u64 << (k & 63);
                     }
-                    if sys {
-                        let r = rank[d as usize];
+                    if !found {
                         if best.is_none_or(|(br, _)| r < br) {
-                            best = Some((r, act));
+                            best = Some((r, acts[e - e0]));
                         }
                         if r == below {
-                            break;
+                            if by_complement {
+                                break;
+                            }
+                            found = true;
                         }
                     }
                 }
+                if let Some((_, act)) = best {
+                    mine[(q as usize) - a] = pack(Some(act));
+                }
             }
-            if let Some((_, act)) = best {
-                mine[(q as usize) - a] = pack(Some(act));
-            }
+            qa = qb;
         }
         (first, words)
     };
@@ -419,9 +549,13 @@ mod tests {
             let rank: Vec<u32> = (0..n as u32)
                 .map(|q| sol.rank(q).unwrap_or(u32::MAX))
                 .collect();
-            for by_complement in [false, true] {
-                let (strategy, allowed) =
-                    strategy_and_allow_with(&game, &sol.win, &rank, by_complement);
+            let rank8: Vec<u8> = rank.iter().map(|&r| r.min(255) as u8).collect();
+            for (by_complement, narrow) in [(false, false), (true, false), (false, true)] {
+                let (strategy, allowed) = if narrow {
+                    strategy_and_allow_with(&game, &sol.win, &rank8, 255, by_complement)
+                } else {
+                    strategy_and_allow_with(&game, &sol.win, &rank, u32::MAX, by_complement)
+                };
                 for q in 0..n as u32 {
                     let mut best: Option<(u32, u32)> = None;
                     for e in g.edges(q) {
