@@ -20,21 +20,28 @@
 //! positive probability under any almost-sure winning strategy form a post-fixpoint, so the
 //! greatest fixpoint is exact (docs/exact.md). Exponential in the worst case (the reachable
 //! knowledge sets); each round is linear in the configuration graph (worklists with counters).
+//!
+//! Two reductions keep the explored part small; neither changes the fixpoint.
+//! - A knowledge set holding a state outside the complete-information almost-sure region
+//!   is lost (that state has positive probability, and even knowing it the system cannot win
+//!   from it almost surely). It is dead from the start and not expanded, and a move with such
+//!   an outcome is never allowed, so its other outcomes are not explored either.
+//! - A random knowledge set reached by a system move (an action whose outcome nature
+//!   resolves, as in a POMDP's probabilistic choices) is *inlined* into that move instead of
+//!   being a set of its own: the move's outcomes are nature's outcomes, and the successors of
+//!   a configuration (q, K) are those of the random state T(q, a). Such a set K_a was alive
+//!   iff all its outcomes were and each of its configurations was in the attractor, i.e. had
+//!   a successor in it: so the move is allowed iff its outcomes are alive and every inlined
+//!   configuration reaches the attractor in one step of nature, which step 3 checks; and a
+//!   system configuration joining through K_a's configuration joins when that one has a
+//!   successor in X, the random rule. Only the (often far more numerous) random sets'
+//!   configurations disappear.
 
 use super::knowledge::{KnowledgeGame, Move};
 use super::Budget;
 use crate::game::Player;
+use crate::stateset::StateSet;
 use rustc_hash::FxHashMap;
-
-/// A move at a knowledge set and its effect.
-#[derive(Debug)]
-struct MoveData {
-    mv: Option<Move>,
-    /// Outcome knowledge set ids.
-    outcomes: Vec<u32>,
-    /// Successor configurations of each state of K (by position in K).
-    succ: Vec<Vec<u32>>,
-}
 
 /// The solved knowledge graph: the allowed moves of every winning knowledge set.
 #[derive(Debug)]
@@ -42,16 +49,39 @@ pub struct AlmostSure {
     index: FxHashMap<Box<[u32]>, u32>,
     alive: Vec<bool>,
     allowed: Vec<Vec<Move>>,
-    /// Knowledge sets explored.
+    /// The complete-information almost-sure region (a set with a state outside is lost).
+    complete_info: StateSet,
+    /// Knowledge sets explored (the inlined random sets are not counted).
     pub num_sets: usize,
     /// Configurations (q, K) explored.
     pub num_configurations: usize,
 }
 
 impl AlmostSure {
-    /// Is K almost-sure winning (explored and in the fixpoint)?
+    /// Is K almost-sure winning (explored and in the fixpoint)? A random set inlined into a
+    /// system move is not explored on its own: see [`AlmostSure::is_winning_in`].
     pub fn is_winning(&self, k: &[u32]) -> bool {
         self.index.get(k).is_some_and(|&i| self.alive[i as usize])
+    }
+
+    /// Is K almost-sure winning in the knowledge game `kg` it was solved on? A random set
+    /// that was inlined into the system moves leading to it is in the fixpoint iff it holds
+    /// no lost state and its outcomes are (then each of its configurations has a successor
+    /// in the attractor).
+    pub fn is_winning_in(&self, kg: &KnowledgeGame<'_>, k: &[u32]) -> bool {
+        if let Some(&i) = self.index.get(k) {
+            return self.alive[i as usize];
+        }
+        if k.is_empty()
+            || kg.owner(k) != Player::Random
+            || kg.is_doomed(k)
+            || k.iter().any(|&q| !self.complete_info.contains(q as usize))
+        {
+            return false;
+        }
+        kg.outcomes(k, &[], None, false)
+            .iter()
+            .all(|(k2, _)| self.is_winning(k2))
     }
 
     /// Allow(K, W*): the moves the controller plays uniformly at K (empty if K is not
@@ -64,117 +94,273 @@ impl AlmostSure {
     }
 }
 
+/// Interned knowledge sets and their configurations (consecutive ids per set).
+#[derive(Default)]
+struct Sets {
+    index: FxHashMap<Box<[u32]>, u32>,
+    sets: Vec<Vec<u32>>,
+    /// The first configuration of every set.
+    offset: Vec<u32>,
+    total: u32,
+}
+
+impl Sets {
+    fn intern(&mut self, k: Vec<u32>) -> u32 {
+        if let Some(&id) = self.index.get(k.as_slice()) {
+            return id;
+        }
+        let id = self.sets.len() as u32;
+        self.index.insert(k.clone().into_boxed_slice(), id);
+        self.offset.push(self.total);
+        self.total += k.len() as u32;
+        self.sets.push(k);
+        id
+    }
+
+    /// [`Sets::intern`] of a slice (copied only when new).
+    fn intern_slice(&mut self, k: &[u32]) -> u32 {
+        match self.index.get(k) {
+            Some(&id) => id,
+            None => self.intern(k.to_vec()),
+        }
+    }
+
+    /// The configuration (t, K) for the outcome set among `ids` that holds `t`.
+    fn find(&self, ids: &[u32], t: u32) -> Option<u32> {
+        ids.iter().find_map(|&id| {
+            self.sets[id as usize]
+                .binary_search(&t)
+                .ok()
+                .map(|p| self.offset[id as usize] + p as u32)
+        })
+    }
+}
+
+/// The explored moves, flat: move m belongs to set `set[m]`; its outcomes are
+/// `outs[out_start[m]..out_start[m + 1]]`; its slots (one per position of the set's K) are
+/// `slot_start[m]..slot_start[m + 1]`, slot i having the successor configurations
+/// `succ[succ_start[i]..succ_start[i + 1]]` and being inlined (through nature) or not.
+#[derive(Default)]
+struct Moves {
+    set: Vec<u32>,
+    mv: Vec<Option<Move>>,
+    out_start: Vec<u32>,
+    outs: Vec<u32>,
+    slot_start: Vec<u32>,
+    slot_inlined: Vec<bool>,
+    /// The inlined random state of the slot is accepting: its configuration is in the
+    /// attractor from the start.
+    slot_goal: Vec<bool>,
+    succ_start: Vec<u32>,
+    succ: Vec<u32>,
+}
+
+impl Moves {
+    fn new() -> Moves {
+        Moves {
+            out_start: vec![0],
+            slot_start: vec![0],
+            succ_start: vec![0],
+            ..Moves::default()
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.set.len()
+    }
+}
+
 /// Explore and solve; None when a budget ran out.
 pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSure> {
     let g = kg.game;
-    let mut index: FxHashMap<Box<[u32]>, u32> = FxHashMap::default();
-    let mut sets: Vec<Vec<u32>> = Vec::new();
-    let mut offset: Vec<u32> = Vec::new();
-    let mut total = 0u32;
-    let mut intern = |k: Vec<u32>, sets: &mut Vec<Vec<u32>>, offset: &mut Vec<u32>| -> u32 {
-        if let Some(&id) = index.get(k.as_slice()) {
-            return id;
-        }
-        let id = sets.len() as u32;
-        index.insert(k.clone().into_boxed_slice(), id);
-        offset.push(total);
-        total += k.len() as u32;
-        sets.push(k);
-        id
-    };
+    let csr = &g.graph.graph;
+    let complete_info = crate::solve::buchi::winning(g).win;
+    let lost =
+        |k: &[u32]| kg.is_doomed(k) || k.iter().any(|&q| !complete_info.contains(q as usize));
+    let lost_state = |q: u32| g.is_doomed(q) || !complete_info.contains(q as usize);
+    let mut sets = Sets::default();
     for (k, _) in kg.initial() {
-        intern(k, &mut sets, &mut offset);
+        sets.intern(k);
     }
-    let mut moves: Vec<Vec<MoveData>> = Vec::new();
+    let mut moves = Moves::new();
+    // move_start[s]..move_start[s + 1]: the moves of set s.
+    let mut move_start: Vec<u32> = vec![0];
     let mut doomed: Vec<bool> = Vec::new();
+    // Scratch: (observation of T(q, a), observation of the successor, successor) triples of
+    // an inlined move, and the (observations, set) of each of its outcomes.
+    let mut triples: Vec<(u32, u32, u32)> = Vec::new();
+    let mut groups: Vec<(u32, u32, u32)> = Vec::new();
+    let obs = kg.obs;
     let mut next = 0usize;
-    while next < sets.len() {
+    while next < sets.sets.len() {
         if !budget.tick("almost-sure winning: exploring", 1, 0) {
             return None;
         }
-        let k = sets[next].clone();
-        let is_doomed = kg.is_doomed(&k);
-        doomed.push(is_doomed);
-        let mut md = Vec::new();
+        let k = sets.sets[next].clone();
+        let owner = kg.owner(&k);
+        let mut is_doomed = lost(&k);
         if !is_doomed {
-            let choices: Vec<Option<Move>> = match kg.owner(&k) {
+            let choices: Vec<Option<Move>> = match owner {
                 Player::System => kg.moves(&k).into_iter().map(Some).collect(),
                 Player::Environment | Player::Random => vec![None],
             };
             for mv in choices {
+                // A physical action whose every successor is random: nature's outcomes are
+                // the move's (inlined), grouped by the observation of the random state and
+                // then of nature's successor, exactly the sets K_a and then its outcomes.
+                if let Some(Move::Act(a)) = mv {
+                    let targets = k.iter().map(|&q| csr.successor(q, a));
+                    if targets
+                        .clone()
+                        .all(|t| t.is_some_and(|t| g.owner(t) == Player::Random))
+                    {
+                        triples.clear();
+                        let mut ok = true;
+                        for t in targets.flatten() {
+                            if lost_state(t) {
+                                ok = false;
+                                break;
+                            }
+                            for e in csr.edges(t) {
+                                let t2 = csr.dst(e);
+                                triples.push((obs[t as usize], obs[t2 as usize], t2));
+                            }
+                        }
+                        if !ok || triples.iter().any(|&(_, _, t2)| lost_state(t2)) {
+                            continue;
+                        }
+                        triples.sort_unstable();
+                        triples.dedup();
+                        groups.clear();
+                        let mut i = 0;
+                        let mut members: Vec<u32> = Vec::new();
+                        while i < triples.len() {
+                            let (o1, o2, _) = triples[i];
+                            members.clear();
+                            while i < triples.len() && triples[i].0 == o1 && triples[i].1 == o2 {
+                                members.push(triples[i].2);
+                                i += 1;
+                            }
+                            groups.push((o1, o2, sets.intern_slice(&members)));
+                        }
+                        moves.set.push(next as u32);
+                        moves.mv.push(mv);
+                        moves.outs.extend(groups.iter().map(|&(_, _, id)| id));
+                        moves.out_start.push(moves.outs.len() as u32);
+                        for t in k.iter().filter_map(|&q| csr.successor(q, a)) {
+                            let o1 = obs[t as usize];
+                            for e in csr.edges(t) {
+                                let t2 = csr.dst(e);
+                                let key = (o1, obs[t2 as usize]);
+                                let gi = groups.partition_point(|&(x, y, _)| (x, y) < key);
+                                moves.succ.extend(sets.find(&[groups[gi].2], t2));
+                            }
+                            moves.slot_inlined.push(true);
+                            moves.slot_goal.push(g.accepting.contains(t as usize));
+                            moves.succ_start.push(moves.succ.len() as u32);
+                        }
+                        moves.slot_start.push(moves.slot_inlined.len() as u32);
+                        continue;
+                    }
+                }
                 let outs = kg.outcomes(&k, &[], mv, false);
-                let ids: Vec<u32> = outs
-                    .into_iter()
-                    .map(|(k2, _)| intern(k2, &mut sets, &mut offset))
-                    .collect();
-                // The successor configurations of each q ∈ K.
-                let find = |t: u32, sets: &[Vec<u32>], offset: &[u32]| -> Option<u32> {
-                    ids.iter().find_map(|&id| {
-                        let s = &sets[id as usize];
-                        s.binary_search(&t)
-                            .ok()
-                            .map(|p| offset[id as usize] + p as u32)
-                    })
-                };
-                let csr = &g.graph.graph;
-                let succ: Vec<Vec<u32>> = k
-                    .iter()
-                    .map(|&q| {
-                        let targets: Vec<u32> = match mv {
-                            // q lies in exactly one answer's part.
-                            Some(Move::Sense(_)) => find(q, &sets, &offset).into_iter().collect(),
-                            Some(Move::Act(a)) => csr
-                                .successor(q, a)
-                                .and_then(|t| find(t, &sets, &offset))
-                                .into_iter()
-                                .collect(),
-                            None => csr
-                                .edges(q)
-                                .filter_map(|e| find(csr.dst(e), &sets, &offset))
-                                .collect(),
-                        };
-                        targets
-                    })
-                    .collect();
-                md.push(MoveData {
-                    mv,
-                    outcomes: ids,
-                    succ,
-                });
+                if outs.iter().any(|(k2, _)| lost(k2)) {
+                    if mv.is_none() {
+                        // The environment (or nature, with positive probability) leads the
+                        // play into a lost set.
+                        is_doomed = true;
+                    }
+                    continue;
+                }
+                let ids: Vec<u32> = outs.into_iter().map(|(k2, _)| sets.intern(k2)).collect();
+                moves.set.push(next as u32);
+                moves.mv.push(mv);
+                moves.outs.extend_from_slice(&ids);
+                moves.out_start.push(moves.outs.len() as u32);
+                // One slot per q ∈ K: the successor configurations of (q, K) under the move.
+                for &q in &k {
+                    match mv {
+                        // q lies in exactly one answer's part.
+                        Some(Move::Sense(_)) => moves.succ.extend(sets.find(&ids, q)),
+                        Some(Move::Act(a)) => {
+                            if let Some(t) = csr.successor(q, a) {
+                                moves.succ.extend(sets.find(&ids, t));
+                            }
+                        }
+                        None => {
+                            for e in csr.edges(q) {
+                                moves.succ.extend(sets.find(&ids, csr.dst(e)));
+                            }
+                        }
+                    }
+                    moves.slot_inlined.push(false);
+                    moves.slot_goal.push(false);
+                    moves.succ_start.push(moves.succ.len() as u32);
+                }
+                moves.slot_start.push(moves.slot_inlined.len() as u32);
             }
         }
-        moves.push(md);
+        if is_doomed {
+            // Forget the moves of a lost set (an environment set records none).
+            let first = move_start[next] as usize;
+            truncate(&mut moves, first);
+        }
+        doomed.push(is_doomed);
+        move_start.push(moves.len() as u32);
         next += 1;
     }
+    let Sets {
+        index,
+        sets,
+        offset,
+        total,
+    } = sets;
     let n = sets.len();
     let nconf = total as usize;
+    let nmoves = moves.len();
+    let nslots = moves.slot_inlined.len();
     let owner: Vec<Player> = sets.iter().map(|k| kg.owner(k)).collect();
-    // Configuration c belongs to set conf_set[c], state sets[..][c - offset].
     let mut conf_set = vec![0u32; nconf];
     for (s, k) in sets.iter().enumerate() {
         for p in 0..k.len() {
             conf_set[offset[s] as usize + p] = s as u32;
         }
     }
-    // users[o]: the (set, move) pairs with outcome o; preds[d]: the (configuration, move)
-    // pairs with successor d (once per occurrence).
-    let mut users: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
-    let mut preds: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nconf];
-    for (s, md) in moves.iter().enumerate() {
-        for (m, data) in md.iter().enumerate() {
-            for &o in &data.outcomes {
-                users[o as usize].push((s as u32, m as u32));
-            }
-            for (p, succ) in data.succ.iter().enumerate() {
-                for &d in succ {
-                    preds[d as usize].push((offset[s] + p as u32, m as u32));
-                }
-            }
+    // The configuration and the move of every slot.
+    let mut slot_conf = vec![0u32; nslots];
+    let mut slot_move = vec![0u32; nslots];
+    for m in 0..nmoves {
+        let base = offset[moves.set[m] as usize];
+        let (lo, hi) = (moves.slot_start[m], moves.slot_start[m + 1]);
+        for (p, slot) in (lo..hi).enumerate() {
+            slot_conf[slot as usize] = base + p as u32;
+            slot_move[slot as usize] = m as u32;
         }
     }
+    // users[o]: the moves with outcome o; preds[d]: the slots with successor d (once per
+    // occurrence), both as CSR.
+    let users = csr_of(n, |push| {
+        for m in 0..nmoves {
+            let (lo, hi) = (moves.out_start[m] as usize, moves.out_start[m + 1] as usize);
+            for &o in &moves.outs[lo..hi] {
+                push(o, m as u32);
+            }
+        }
+    });
+    let preds = csr_of(nconf, |push| {
+        for slot in 0..nslots {
+            let (lo, hi) = (
+                moves.succ_start[slot] as usize,
+                moves.succ_start[slot + 1] as usize,
+            );
+            for &d in &moves.succ[lo..hi] {
+                push(d, slot as u32);
+            }
+        }
+    });
     let mut alive: Vec<bool> = doomed.iter().map(|&d| !d).collect();
-    let mut move_ok: Vec<Vec<bool>> = moves.iter().map(|md| vec![true; md.len()]).collect();
-    let mut ok_count: Vec<usize> = moves.iter().map(|md| md.len()).collect();
+    let mut move_ok = vec![true; nmoves];
+    let mut ok_count: Vec<u32> = (0..n).map(|s| move_start[s + 1] - move_start[s]).collect();
     let mut dead: Vec<u32> = (0..n as u32).filter(|&s| !alive[s as usize]).collect();
     // A system set without moves has Allow = ∅ from the start.
     for s in 0..n {
@@ -183,6 +369,9 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
             dead.push(s as u32);
         }
     }
+    let mut in_x = vec![false; nconf];
+    let mut missing = vec![0u32; nconf];
+    let mut reached = vec![false; nslots];
     loop {
         if !budget.tick("almost-sure winning: solving", 0, 0) {
             return None;
@@ -190,12 +379,12 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
         // 1. Safety, by propagation from the sets just dropped: a move with a dead outcome
         // leaves Allow; a system set with Allow = ∅ dies, an environment set with any.
         while let Some(d) = dead.pop() {
-            for &(s, m) in &users[d as usize] {
-                let (s, m) = (s as usize, m as usize);
-                if !alive[s] || !move_ok[s][m] {
+            for &m in users.of(d as usize) {
+                let s = moves.set[m as usize] as usize;
+                if !alive[s] || !move_ok[m as usize] {
                     continue;
                 }
-                move_ok[s][m] = false;
+                move_ok[m as usize] = false;
                 ok_count[s] -= 1;
                 if !owner[s].is_system() || ok_count[s] == 0 {
                     alive[s] = false;
@@ -205,9 +394,9 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
         }
         // 2. Positive attractor on configurations, by a worklist: a system configuration
         // joins with one allowed move into X, an environment one when its last successor
-        // does (counted per occurrence).
-        let mut in_x = vec![false; nconf];
-        let mut missing = vec![0u32; nconf];
+        // does (counted per occurrence), a random one with its first.
+        in_x.iter_mut().for_each(|x| *x = false);
+        reached.iter_mut().for_each(|x| *x = false);
         let mut queue: Vec<u32> = Vec::new();
         for s in 0..n {
             if !alive[s] {
@@ -215,12 +404,38 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
             }
             for (p, &q) in sets[s].iter().enumerate() {
                 let c = offset[s] as usize + p;
-                let env_stop = g.owner(q) == Player::Environment && g.graph.graph.degree(q) == 0;
+                let env_stop = g.owner(q) == Player::Environment && csr.degree(q) == 0;
                 if g.accepting.contains(q as usize) || env_stop {
                     in_x[c] = true;
                     queue.push(c as u32);
                 } else if owner[s] == Player::Environment {
-                    missing[c] = moves[s].first().map_or(0, |m| m.succ[p].len() as u32);
+                    let m = move_start[s] as usize;
+                    missing[c] = if m < move_start[s + 1] as usize {
+                        let slot = (moves.slot_start[m] as usize) + p;
+                        moves.succ_start[slot + 1] - moves.succ_start[slot]
+                    } else {
+                        0
+                    };
+                }
+            }
+        }
+        // A configuration of an inlined random set whose state is accepting is in X₀: the
+        // system configurations leading there by an allowed move join.
+        for s in 0..n {
+            if !alive[s] || owner[s] != Player::System {
+                continue;
+            }
+            let range = move_start[s] as usize..move_start[s + 1] as usize;
+            for m in range.filter(|&m| move_ok[m]) {
+                for slot in moves.slot_start[m] as usize..moves.slot_start[m + 1] as usize {
+                    if moves.slot_goal[slot] {
+                        reached[slot] = true;
+                        let c = slot_conf[slot] as usize;
+                        if !in_x[c] {
+                            in_x[c] = true;
+                            queue.push(c as u32);
+                        }
+                    }
                 }
             }
         }
@@ -230,14 +445,16 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
             if popped % 4096 == 0 && !budget.tick("almost-sure winning: solving", 0, 0) {
                 return None;
             }
-            for &(c, m) in &preds[d as usize] {
-                let (c, m) = (c as usize, m as usize);
+            for &slot in preds.of(d as usize) {
+                let slot = slot as usize;
+                reached[slot] = true;
+                let c = slot_conf[slot] as usize;
                 let s = conf_set[c] as usize;
                 if in_x[c] || !alive[s] {
                     continue;
                 }
                 let join = match owner[s] {
-                    Player::System => move_ok[s][m],
+                    Player::System => move_ok[slot_move[slot] as usize],
                     Player::Environment => {
                         missing[c] -= 1;
                         missing[c] == 0
@@ -251,26 +468,49 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
                 }
             }
         }
-        // 3. Drop the sets with a configuration outside X.
+        // 3. Drop the sets with a configuration outside X, and the system moves through an
+        // inlined random set one of whose configurations is outside X (no successor in it).
+        let mut changed = false;
         for s in 0..n {
-            if alive[s] {
-                let lo = offset[s] as usize;
-                if (lo..lo + sets[s].len()).any(|c| !in_x[c]) {
-                    alive[s] = false;
-                    dead.push(s as u32);
+            if !alive[s] {
+                continue;
+            }
+            let lo = offset[s] as usize;
+            if (lo..lo + sets[s].len()).any(|c| !in_x[c]) {
+                alive[s] = false;
+                dead.push(s as u32);
+                continue;
+            }
+            if owner[s] != Player::System {
+                continue;
+            }
+            let (lo, hi) = (move_start[s] as usize, move_start[s + 1] as usize);
+            for (m, ok) in move_ok.iter_mut().enumerate().take(hi).skip(lo) {
+                let (a, b) = (
+                    moves.slot_start[m] as usize,
+                    moves.slot_start[m + 1] as usize,
+                );
+                if *ok && (a..b).any(|i| moves.slot_inlined[i] && !reached[i]) {
+                    *ok = false;
+                    ok_count[s] -= 1;
+                    changed = true;
                 }
             }
+            if ok_count[s] == 0 {
+                alive[s] = false;
+                dead.push(s as u32);
+            }
         }
-        if dead.is_empty() {
+        if dead.is_empty() && !changed {
             break;
         }
     }
     let allowed = (0..n)
         .map(|s| {
             if alive[s] && owner[s] == Player::System {
-                (0..moves[s].len())
-                    .filter(|&m| move_ok[s][m])
-                    .filter_map(|m| moves[s][m].mv)
+                (move_start[s] as usize..move_start[s + 1] as usize)
+                    .filter(|&m| move_ok[m])
+                    .filter_map(|m| moves.mv[m])
                     .collect()
             } else {
                 Vec::new()
@@ -281,7 +521,57 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
         index,
         alive,
         allowed,
+        complete_info,
         num_sets: n,
         num_configurations: nconf,
     })
+}
+
+/// Drop the moves from `first` on (those of a set found lost while exploring it).
+fn truncate(moves: &mut Moves, first: usize) {
+    if moves.len() <= first {
+        return;
+    }
+    let slots = moves.slot_start[first] as usize;
+    let succ = moves.succ_start[slots] as usize;
+    let outs = moves.out_start[first] as usize;
+    moves.set.truncate(first);
+    moves.mv.truncate(first);
+    moves.out_start.truncate(first + 1);
+    moves.outs.truncate(outs);
+    moves.slot_start.truncate(first + 1);
+    moves.slot_inlined.truncate(slots);
+    moves.slot_goal.truncate(slots);
+    moves.succ_start.truncate(slots + 1);
+    moves.succ.truncate(succ);
+}
+
+/// Lists of values per key, as CSR.
+struct Csr {
+    start: Vec<u32>,
+    values: Vec<u32>,
+}
+
+impl Csr {
+    fn of(&self, key: usize) -> &[u32] {
+        &self.values[self.start[key] as usize..self.start[key + 1] as usize]
+    }
+}
+
+/// The CSR of the (key, value) pairs that `pairs` pushes (it is called twice: to count, then
+/// to fill).
+fn csr_of(keys: usize, pairs: impl Fn(&mut dyn FnMut(u32, u32))) -> Csr {
+    let mut start = vec![0u32; keys + 1];
+    pairs(&mut |k, _| start[k as usize + 1] += 1);
+    for i in 0..keys {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut values = vec![0u32; start[keys] as usize];
+    pairs(&mut |k, v| {
+        let at = &mut fill[k as usize];
+        values[*at as usize] = v;
+        *at += 1;
+    });
+    Csr { start, values }
 }

@@ -349,9 +349,10 @@ impl AlmostSureController {
     /// Is K in the almost-sure winning fixpoint (with reduced sensing, every part of K in
     /// its own refined observation)?
     pub fn is_winning(&self, k: &[u32]) -> bool {
+        let kg = self.solved.kg();
         match self.solved.open_blocks(k, &[]) {
-            Some(parts) => parts.iter().all(|(k, _)| self.sol.is_winning(k)),
-            None => self.sol.is_winning(k),
+            Some(parts) => parts.iter().all(|(k, _)| self.sol.is_winning_in(&kg, k)),
+            None => self.sol.is_winning_in(&kg, k),
         }
     }
 

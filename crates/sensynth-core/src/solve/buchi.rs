@@ -163,7 +163,8 @@ pub fn solve_buchi(game: &Arc<Game>) -> Solution {
     }
 }
 
-fn winning(game: &Game) -> Winning {
+/// The solution's data (Win₁, ranks, WS, allow) of `game`, without the handle.
+pub fn winning(game: &Game) -> Winning {
     let n = game.num_states();
     let g = &game.graph.graph;
     let mut phases = crate::timing::Phases::start("solve");
