@@ -13,6 +13,7 @@ from ._environment import started_as_command as _started_as_command
 # line (its entry point runs after this import, see _environment).
 if not _started_as_command():
     _check_environment()
+from .closed_loop_export import ClosedLoopExport, export_closed_loop_drn, storm_check
 from .controller import ControllerMachine, export_controller
 from .errors import (
     BudgetError,
@@ -30,9 +31,11 @@ from .game import Arena, Game, Player, Sensor, SensorBank, product
 from .io import load, save
 from .ltl import Automaton, from_hoa, translate
 from .planner import Act, Planner, Sense
+from .pomdp_file import read_pomdp
 from .shield import Shield
 from .sim import SimulationResult, simulate
 from .solve import Solution, solve
+from .storm import MissingDependencyError, from_storm
 from .threads import set_threads, threads
 from .verify import Verification, design_sensors, replay, verify
 
@@ -43,6 +46,7 @@ __all__ = [
     "Arena",
     "Automaton",
     "BudgetError",
+    "ClosedLoopExport",
     "ControllerMachine",
     "DeadEndError",
     "ExactController",
@@ -50,6 +54,7 @@ __all__ = [
     "FormatError",
     "Game",
     "InvalidArgumentError",
+    "MissingDependencyError",
     "ModelError",
     "ObservationError",
     "OutputError",
@@ -77,7 +82,11 @@ __all__ = [
     "translate",
     "Verification",
     "design_sensors",
+    "export_closed_loop_drn",
     "export_controller",
+    "from_storm",
+    "read_pomdp",
     "replay",
+    "storm_check",
     "verify",
 ]
