@@ -186,10 +186,12 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
     // move_start[s]..move_start[s + 1]: the moves of set s.
     let mut move_start: Vec<u32> = vec![0];
     let mut doomed: Vec<bool> = Vec::new();
-    // Scratch: (observation of T(q, a), observation of the successor, successor) triples of
-    // an inlined move, and the (observations, set) of each of its outcomes.
+    // Scratch of an inlined move: the random states T(q, a); the (observation of T(q, a),
+    // observation of the successor, successor) triples, sorted, and each one's configuration.
     let mut triples: Vec<(u32, u32, u32)> = Vec::new();
-    let mut groups: Vec<(u32, u32, u32)> = Vec::new();
+    let mut conf_of: Vec<u32> = Vec::new();
+    let mut targets: Vec<u32> = Vec::new();
+    let mut members: Vec<u32> = Vec::new();
     let obs = kg.obs;
     let mut next = 0usize;
     while next < sets.sets.len() {
@@ -209,51 +211,54 @@ pub fn solve(kg: KnowledgeGame<'_>, budget: &mut Budget<'_>) -> Option<AlmostSur
                 // the move's (inlined), grouped by the observation of the random state and
                 // then of nature's successor, exactly the sets K_a and then its outcomes.
                 if let Some(Move::Act(a)) = mv {
-                    let targets = k.iter().map(|&q| csr.successor(q, a));
-                    if targets
-                        .clone()
-                        .all(|t| t.is_some_and(|t| g.owner(t) == Player::Random))
+                    targets.clear();
+                    targets.extend(k.iter().filter_map(|&q| csr.successor(q, a)));
+                    if targets.len() == k.len()
+                        && targets.iter().all(|&t| g.owner(t) == Player::Random)
                     {
+                        if targets.iter().any(|&t| lost_state(t)) {
+                            continue;
+                        }
                         triples.clear();
-                        let mut ok = true;
-                        for t in targets.flatten() {
-                            if lost_state(t) {
-                                ok = false;
-                                break;
-                            }
+                        for &t in &targets {
                             for e in csr.edges(t) {
                                 let t2 = csr.dst(e);
                                 triples.push((obs[t as usize], obs[t2 as usize], t2));
                             }
                         }
-                        if !ok || triples.iter().any(|&(_, _, t2)| lost_state(t2)) {
+                        if triples.iter().any(|&(_, _, t2)| lost_state(t2)) {
                             continue;
                         }
                         triples.sort_unstable();
                         triples.dedup();
-                        groups.clear();
-                        let mut i = 0;
-                        let mut members: Vec<u32> = Vec::new();
-                        while i < triples.len() {
-                            let (o1, o2, _) = triples[i];
-                            members.clear();
-                            while i < triples.len() && triples[i].0 == o1 && triples[i].1 == o2 {
-                                members.push(triples[i].2);
-                                i += 1;
-                            }
-                            groups.push((o1, o2, sets.intern_slice(&members)));
-                        }
+                        // Each run of one (o1, o2) is an outcome; the configuration of a
+                        // triple is its set's first configuration plus its place in the run.
                         moves.set.push(next as u32);
                         moves.mv.push(mv);
-                        moves.outs.extend(groups.iter().map(|&(_, _, id)| id));
+                        conf_of.clear();
+                        let mut i = 0;
+                        while i < triples.len() {
+                            let (o1, o2, _) = triples[i];
+                            let j = i + triples[i..]
+                                .iter()
+                                .position(|&(x, y, _)| (x, y) != (o1, o2))
+                                .unwrap_or(triples.len() - i);
+                            members.clear();
+                            members.extend(triples[i..j].iter().map(|&(_, _, t2)| t2));
+                            let id = sets.intern_slice(&members);
+                            moves.outs.push(id);
+                            let base = sets.offset[id as usize];
+                            conf_of.extend((0..(j - i) as u32).map(|p| base + p));
+                            i = j;
+                        }
                         moves.out_start.push(moves.outs.len() as u32);
-                        for t in k.iter().filter_map(|&q| csr.successor(q, a)) {
+                        for &t in &targets {
                             let o1 = obs[t as usize];
                             for e in csr.edges(t) {
                                 let t2 = csr.dst(e);
-                                let key = (o1, obs[t2 as usize]);
-                                let gi = groups.partition_point(|&(x, y, _)| (x, y) < key);
-                                moves.succ.extend(sets.find(&[groups[gi].2], t2));
+                                let key = (o1, obs[t2 as usize], t2);
+                                let at = triples.partition_point(|&x| x < key);
+                                moves.succ.push(conf_of[at]);
                             }
                             moves.slot_inlined.push(true);
                             moves.slot_goal.push(g.accepting.contains(t as usize));
