@@ -451,9 +451,9 @@ def test_bad_input_is_one_clear_line(sp, tmp_path):
 # Closed loops checked by Storm
 
 
-def random_game(rng: random.Random) -> ss.Game:
+def random_game(rng: random.Random, *, observed: bool = False) -> ss.Game:
     """A small 2½-player game: system, environment and random states, partial observation
-    (classes of one owner), sensors, doomed states."""
+    (classes of one owner; every state its own with ``observed``), sensors, doomed states."""
     n = rng.randint(3, 7)
     owner = [rng.choice([1, 1, 2, 3]) for _ in range(n)]
     owner[0] = 1
@@ -487,7 +487,7 @@ def random_game(rng: random.Random) -> ss.Game:
         sys_actions=sys_names,
         env_actions=env_names,
         initial=np.array(initial),
-        obs=np.array(obs),
+        obs=None if observed else np.array(obs),
         sensors=sensors,
         doomed=np.array(doomed),
         prob=np.array(prob),
@@ -502,8 +502,10 @@ def test_exported_closed_loops_agree_with_verify(sp, tmp_path, seed):
     except ss.ModelError:
         pytest.skip("a rejected random model (e.g. an initial doomed state)")
     sol = ss.solve(game)
+    exact_as = ss.solve_exact(game, objective="almost-sure").almost_sure
     for mode in ("paper", "rank", "greedy"):
         v = ss.verify(game, sol, mode=mode)
+        assert not v.almost_sure or exact_as  # a verified controller is a winning one
         out = export_closed_loop_drn(game, sol, tmp_path / f"{mode}.drn", mode=mode)
         assert v.complete
         assert storm_check(out.path) is bool(v.almost_sure), (seed, mode, out.text)
@@ -514,6 +516,9 @@ def test_exported_closed_loops_agree_with_verify(sp, tmp_path, seed):
         out = export_closed_loop_drn(game, r, tmp_path / "exact.drn", mode="exact")
         assert storm_check(out.path) is bool(v.almost_sure), (seed, "exact", out.text)
         assert not r.almost_sure or v.almost_sure  # the exact controller wins a.s.
+    # Fully observed, the exact almost-sure verdict is the complete-information one.
+    observed = random_game(random.Random(seed), observed=True)
+    assert exact(observed) is ss.solve(observed).initial_winning
     s = ss.solve_exact(game, objective="sure")
     if s.sure_controller is not None:
         v = ss.verify(game, controller=s.sure_controller)
