@@ -306,6 +306,13 @@ def test_drn_jani_and_model_objects(sp, tmp_path):
     jani = tmp_path / "mdp.jani"
     stormpy.io.export_jani_to_file(jani, jani_model, [sp.parse_properties(prop, program)[0]])
     assert exact(ss.from_storm(jani)) is want  # its only property
+    two = tmp_path / "two.jani"
+    named = sp.parse_properties(f'"reach": {prop}; "safe": Pmax=? [G "safe"]', program)
+    stormpy.io.export_jani_to_file(two, jani_model, named)
+    with pytest.raises(ss.InvalidArgumentError, match="properties 'reach', 'safe'; choose one"):
+        ss.from_storm(two)
+    assert exact(ss.from_storm(two, property="reach")) is want
+    assert exact(ss.from_storm(two, property="safe")) is True
     with pytest.raises(ss.InvalidArgumentError, match="no constants"):
         ss.from_storm(drn, constants="N=4", property=prop)
     with pytest.raises(ss.InvalidArgumentError, match="no constants"):

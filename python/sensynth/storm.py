@@ -985,17 +985,21 @@ def explicit_model(model: Any, *, source: str = "model") -> ExplicitModel:
     Raises:
         ModelError: Another model type, or a model with parameters or intervals.
     """
-    sp = stormpy_module()
+    stormpy_module()  # a model object without stormpy is no model: say what to install
+
+    def flag(name: str) -> bool:
+        v = getattr(model, name, False)
+        return bool(v() if callable(v) else v)
+
     kind = str(getattr(model, "model_type", "")).split(".")[-1].upper()
-    if not getattr(model, "is_sparse_model", False) or kind not in ("DTMC", "MDP", "POMDP"):
+    if not flag("is_sparse_model") or kind not in ("DTMC", "MDP", "POMDP"):
         what = kind or type(model).__name__
         raise ModelError(
             f"{source}: a {what} is not supported (sensynth reads sparse DTMCs, MDPs and POMDPs "
             "built by stormpy)"
         )
-    if getattr(model, "has_parameters", False) or getattr(model, "supports_uncertainty", False):
+    if flag("has_parameters") or flag("supports_uncertainty"):
         raise ModelError(f"{source}: parametric and interval models are not supported")
-    del sp
     n = int(model.nr_states)
     tm = model.transition_matrix
     if kind == "DTMC":
@@ -1082,14 +1086,21 @@ def _choice_names(
     return out
 
 
+def _storm_property_name(p: Any) -> str | None:
+    get = getattr(p, "get_name", None)
+    return str(get()) if callable(get) else getattr(p, "name", None)
+
+
 def _property_of(prop: Any, props: list[Any], where: str) -> StormProperty:
     if prop is None:
         if len(props) == 1:
             text = str(props[0].get_raw_formula())
             return parse_property(text, where=f"{where}: property")
         if props:
-            names = ", ".join(repr(p.name) for p in props)
-            raise InvalidArgumentError(f"{where}: the file has properties {names}; choose one")
+            names = ", ".join(repr(_storm_property_name(p)) for p in props)
+            raise InvalidArgumentError(
+                f"{where}: the file has properties {names}; choose one (property=NAME)"
+            )
         raise InvalidArgumentError(
             f"{where}: no property given (e.g. property='Pmax=? [F \"goal\"]')"
         )
@@ -1097,7 +1108,7 @@ def _property_of(prop: Any, props: list[Any], where: str) -> StormProperty:
         return prop
     if isinstance(prop, str):
         for p in props:  # a JANI property by name
-            if getattr(p, "name", None) == prop:
+            if _storm_property_name(p) == prop:
                 return parse_property(str(p.get_raw_formula()), where=f"{where}: property")
         return parse_property(prop)
     if hasattr(prop, "get_raw_formula"):
