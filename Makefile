@@ -7,6 +7,7 @@ lint:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	python3 -m ruff check python tests bench examples
+	python3 -m ruff format --check python tests bench examples
 	python3 -m mypy
 
 test:

@@ -55,9 +55,7 @@ COMPUTATIONS = {
 }
 
 
-def wumpus(
-    size: int, wumpuses: int, limit: float, moves: bool
-) -> tuple[list[str], dict[Any, Any]]:
+def wumpus(size: int, wumpuses: int, limit: float, moves: bool) -> tuple[list[str], dict[Any, Any]]:
     t0 = time.perf_counter()
     game = Scenario.default(size, wumpuses=wumpuses).game()
     t1 = time.perf_counter()
@@ -326,7 +324,12 @@ def main() -> None:
     claim: list[str] = []
     cases = ((7, 1, 20.0, True),)
     if not args.quick:
-        cases += ((9, 1, 30.0, False), (16, 1, 30.0, False), (7, 2, 30.0, False), (7, 3, 30.0, False))
+        cases += (
+            (9, 1, 30.0, False),
+            (16, 1, 30.0, False),
+            (7, 2, 30.0, False),
+            (7, 3, 30.0, False),
+        )
     target: list[str] = []
     for size, wumpuses, limit, moves in cases:
         lines, found = wumpus(size, wumpuses, limit, moves)

@@ -127,7 +127,9 @@ def planner_case(name: str, repeat: int) -> dict[str, Any]:
             continue
         means, p99s, visits, size = [], [], [], 0
         for _ in range(repeat):
-            r = ss.simulate(game, sol, steps=steps, seed=0, mode="paper", env=environment_for(sc, game))
+            r = ss.simulate(
+                game, sol, steps=steps, seed=0, mode="paper", env=environment_for(sc, game)
+            )
             s = r.summary()
             means.append(s["mean_decision_us"])
             p99s.append(s["p99_decision_us"])
@@ -219,7 +221,9 @@ def splice(path: Path, block: str) -> None:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cases", nargs="*", help=f"known: {', '.join([*CASES, *PLANNERS])}")
     ap.add_argument("--out", default=None)
@@ -237,8 +241,10 @@ def main() -> int:
     unknown = [n for n in names if n not in CASES and n not in PLANNERS]
     if unknown:
         ap.error(f"unknown case {unknown[0]!r}")
-    out = Path(args.out) if args.out else (
-        Path("stochastic-quick.md") if args.cases else ROOT / "docs" / "benchmarks.md"
+    out = (
+        Path(args.out)
+        if args.out
+        else (Path("stochastic-quick.md") if args.cases else ROOT / "docs" / "benchmarks.md")
     )
     t0 = time.perf_counter()
     rows, prows = [], []

@@ -101,9 +101,7 @@ def wins_with(g: StochGame, strategy: dict[int, str], region: set[int]) -> bool:
     against every memoryless adversary?"""
     env_states = [q for q in range(g.n) if g.owner[q] == 2 and g.succ[q] and q not in g.doomed]
     env_choices = [sorted(g.succ[q]) for q in env_states]
-    sys_default = {
-        q: sorted(g.succ[q])[0] for q in range(g.n) if g.owner[q] == 1 and g.succ[q]
-    }
+    sys_default = {q: sorted(g.succ[q])[0] for q in range(g.n) if g.owner[q] == 1 and g.succ[q]}
     for pi in itertools.product(*env_choices):
         chain = _chain(g, {**sys_default, **strategy, **dict(zip(env_states, pi))})
         if not all(_almost_sure(g, chain, q) for q in region):

@@ -40,7 +40,10 @@ def explicit_game(
     initial: Sequence[int],
     *,
     obs: Sequence[int] | None = None,
-    sensors: Sequence[tuple[Iterable[int], Iterable[int] | None]] | ss.SensorBank | list[ss.Sensor] | None = None,
+    sensors: Sequence[tuple[Iterable[int], Iterable[int] | None]]
+    | ss.SensorBank
+    | list[ss.Sensor]
+    | None = None,
     doomed: Iterable[int] = (),
     prob: Sequence[dict[str, float] | None] | None = None,
 ) -> ss.Game:

@@ -132,7 +132,10 @@ def test_pgsolver_agrees_with_spot():
 
 
 def test_memory_budget_is_a_clear_error():
-    with pytest.raises(ss.BudgetError, match=r"the product game \(.* states, .* edges\) needs about .*, over the memory budget"):
+    with pytest.raises(
+        ss.BudgetError,
+        match=r"the product game \(.* states, .* edges\) needs about .*, over the memory budget",
+    ):
         ss.product(small_arena(), "GF a", max_memory=10)
     assert ss.product(small_arena(), "GF a", max_memory=10**6).num_states > 0
 
@@ -142,7 +145,9 @@ def test_predicates_are_lifted_to_the_product():
     game = ss.product(arena, "GF a")
     assert game.predicate("home").tolist() == (game.arena_state == 0).tolist()
     assert game.predicate("b").tolist() == (game.arena_state == 2).tolist()
-    with pytest.raises(ss.InvalidArgumentError, match="unknown proposition or predicate 'zz'.*known: a, b, home"):
+    with pytest.raises(
+        ss.InvalidArgumentError, match="unknown proposition or predicate 'zz'.*known: a, b, home"
+    ):
         game.predicate("zz")
 
 
@@ -204,10 +209,17 @@ def test_components_arena_equals_the_same_arena_from_arrays(r, k):
     act += list(b[ok])
     dst += list((x * k + env_next[w, b])[ok])
     labels = rng.random((n, 2)) < 0.3
-    common = dict(sys_actions=["a", "b", "c"], env_actions=["x", "y"], initial=[0, 1],
-                  props=["p", "q"], labels=labels)
+    common = dict(
+        sys_actions=["a", "b", "c"],
+        env_actions=["x", "y"],
+        initial=[0, 1],
+        props=["p", "q"],
+        labels=labels,
+    )
     a1 = ss.Arena.from_components(sys_next=sys_next, env_next=env_next, **common)
-    a2 = ss.Arena.from_arrays(owner=np.repeat([1, 2], r * k), src=src, action=act, dst=dst, **common)
+    a2 = ss.Arena.from_arrays(
+        owner=np.repeat([1, 2], r * k), src=src, action=act, dst=dst, **common
+    )
     for arr1, arr2 in zip(a1.core.edges(), a2.core.edges()):
         assert np.array_equal(arr1, arr2)
     g1, g2 = ss.product(a1, "GF p & G !q"), ss.product(a2, "GF p & G !q")

@@ -211,7 +211,9 @@ DOCS: dict[str, Doc] = {
         put("transitions", 1, value=[0, "N"]), ("transitions", 1), r'\[src, "action", dst\]'
     ),
     "transition empty": Doc(put("transitions", 0, value=[]), ("transitions", 0), r"got \[\]"),
-    "transition long": Doc(put("transitions", 0, value=[0, "N", 1, 0.5, 2]), ("transitions", 0), "dst"),
+    "transition long": Doc(
+        put("transitions", 0, value=[0, "N", 1, 0.5, 2]), ("transitions", 0), "dst"
+    ),
     "transition an object": Doc(
         put("transitions", 0, value={"src": 0}), ("transitions", 0), "an object"
     ),

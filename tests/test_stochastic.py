@@ -95,11 +95,16 @@ def test_random_read_as_adversarial_is_sure_winning(g):
 def test_without_random_states_nothing_changes(g):
     # The same game with random states turned adversarial, built directly and by
     # adversarial(): identical Win1, ranks, WS, allow and number of layers.
-    direct = to_game(StochGame([2 if o == 3 else o for o in g.owner], g.succ, g.accepting,
-                               g.initial, g.doomed))
+    direct = to_game(
+        StochGame([2 if o == 3 else o for o in g.owner], g.succ, g.accepting, g.initial, g.doomed)
+    )
     a, b = ss.solve(direct), ss.solve(to_game(g).adversarial())
-    for x, y in [(a.win, b.win), (a.rank, b.rank), (a.strategy, b.strategy),
-                 (a.allowed, b.allowed)]:
+    for x, y in [
+        (a.win, b.win),
+        (a.rank, b.rank),
+        (a.strategy, b.strategy),
+        (a.allowed, b.allowed),
+    ]:
         assert np.array_equal(x, y)
     assert a.num_layers == b.num_layers
 
@@ -115,8 +120,7 @@ def test_a_random_environment_is_won_where_an_adversary_wins():
 
 
 def test_probabilities_are_kept_normalised_and_uniform_by_default():
-    g = StochGame([1, 3, 1, 1], [{"a": 1}, {"x": 2, "y": 3, "z": 0}, {"a": 0}, {"a": 3}],
-                  {2}, [0])
+    g = StochGame([1, 3, 1, 1], [{"a": 1}, {"x": 2, "y": 3, "z": 0}, {"a": 0}, {"a": 3}], {2}, [0])
     uni = to_game(g)
     assert uni.prob[1:4] == pytest.approx([1 / 3] * 3)
     assert uni.prob[0] == 0 and uni.prob[4:].sum() == 0
@@ -127,8 +131,7 @@ def test_probabilities_are_kept_normalised_and_uniform_by_default():
 
 
 def test_save_and_load_keep_random_states_and_probabilities(tmp_path):
-    g = StochGame([1, 3, 1, 3], [{"a": 1}, {"x": 2, "y": 3}, {"a": 0}, {"x": 0, "y": 2}],
-                  {2}, [0])
+    g = StochGame([1, 3, 1, 3], [{"a": 1}, {"x": 2, "y": 3}, {"a": 0}, {"x": 0, "y": 2}], {2}, [0])
     game = to_game(g, [None, {"x": 0.25, "y": 0.75}, None, None])
     path = tmp_path / "g.json"
     ss.save(game, path)
@@ -148,7 +151,11 @@ BAD = [
     ("negative", [None, {"x": -0.5, "y": 1.5}, None], "must be positive"),
     ("infinite", [None, {"x": math.inf, "y": 0.5}, None], "must be positive and finite"),
     ("does not sum", [None, {"x": 0.5, "y": 0.4}, None], "sum to 0.9, not 1"),
-    ("on a system state", [{"a": 0.5}, {"x": 0.5, "y": 0.5}, None], "system state 0: only random states"),
+    (
+        "on a system state",
+        [{"a": 0.5}, {"x": 0.5, "y": 0.5}, None],
+        "system state 0: only random states",
+    ),
     ("some only", [None, {"x": 0.5}, None], "given for 1 of its 2 moves"),
 ]
 
@@ -213,9 +220,16 @@ def random_arena(seed: int) -> ss.Arena:
             dst.append(int(rng.integers(0, n)))
             prob.append(w[j] / w.sum() if owner[q] == 3 else math.nan)
     return ss.Arena.from_arrays(
-        owner=owner, src=src, action=np.array(act, dtype=object), dst=dst,
-        sys_actions=SYS, env_actions=ENV, initial=[0], props=["p", "q"],
-        labels=rng.random((n, 2)) < 0.4, prob=prob,
+        owner=owner,
+        src=src,
+        action=np.array(act, dtype=object),
+        dst=dst,
+        sys_actions=SYS,
+        env_actions=ENV,
+        initial=[0],
+        props=["p", "q"],
+        labels=rng.random((n, 2)) < 0.4,
+        prob=prob,
     )
 
 
@@ -255,7 +269,9 @@ def test_from_successors_takes_random_states():
     # A robot at 0 tries to reach 2 through a coin (state 1).
     succ = {0: [("go", 1)], 1: [("heads", 2), ("tails", 0)], 2: [("stay", 0)]}
     arena = ss.Arena.from_successors(
-        [0], lambda s: succ[s], owner=lambda s: 3 if s == 1 else 1,
+        [0],
+        lambda s: succ[s],
+        owner=lambda s: 3 if s == 1 else 1,
         labels=lambda s: ["goal"] if s == 2 else [],
     )
     assert arena.has_random and arena.owner.tolist() == [1, 3, 1]
@@ -273,9 +289,15 @@ def test_large_random_games_solve_alike_on_any_number_of_threads():
     act = np.tile(np.arange(deg, dtype=np.uint32), n)
     dst = rng.integers(0, n, size=n * deg).astype(np.uint32)
     game = ss.Game.explicit(
-        owner=owner, accepting=rng.random(n) < 0.05, doomed=rng.random(n) < 0.01,
-        src=src, action=act, dst=dst,
-        sys_actions=SYS, env_actions=ENV, initial=[0],
+        owner=owner,
+        accepting=rng.random(n) < 0.05,
+        doomed=rng.random(n) < 0.01,
+        src=src,
+        action=act,
+        dst=dst,
+        sys_actions=SYS,
+        env_actions=ENV,
+        initial=[0],
     )
     try:
         out = []

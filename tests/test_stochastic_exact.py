@@ -79,7 +79,13 @@ def random_game(
 
 def to_game(g: ExactRefGame, prob: list[dict[str, float] | None] | None = None) -> ss.Game:
     return explicit_game(
-        g.owner, g.succ, g.accepting, g.initial, obs=g.obs, sensors=g.sensors, doomed=g.doomed,
+        g.owner,
+        g.succ,
+        g.accepting,
+        g.initial,
+        obs=g.obs,
+        sensors=g.sensors,
+        doomed=g.doomed,
         prob=[None] * g.n if prob is None else prob,
     )
 

@@ -64,8 +64,14 @@ class StochCase:
 
     def game(self) -> ss.Game:
         return explicit_game(
-            self.owner, self.succ, self.accepting, self.initial, obs=self.obs,
-            sensors=self.sensors, doomed=self.doomed, prob=self.prob,
+            self.owner,
+            self.succ,
+            self.accepting,
+            self.initial,
+            obs=self.obs,
+            sensors=self.sensors,
+            doomed=self.doomed,
+            prob=self.prob,
         )
 
 

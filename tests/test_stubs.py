@@ -19,7 +19,9 @@ def test_stub_lists_every_export():
     names |= {
         n.target.id
         for n in tree.body
-        if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name) and not n.target.id.startswith("_")
+        if isinstance(n, ast.AnnAssign)
+        and isinstance(n.target, ast.Name)
+        and not n.target.id.startswith("_")
     }
     exported = {n for n in dir(_core) if not n.startswith("_")}
     assert exported == names

@@ -622,7 +622,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     if not sol.initial_winning:
         if args.json:
             cells, _ = _losing_initial(game, sol, scenario)
-            doc = {"initial_winning": False, "losing_initial": cells, "nature": nature_of(game)}
+            doc = {"initial_winning": False, "semantics": sol.semantics}
+            doc |= {"losing_initial": cells, "nature": nature_of(game)}
             _print_json(doc | {"nature_as": VERIFY_NATURE_AS})
             return EXIT_NOT_WINNABLE
         return _not_winnable(args, game, sol, scenario, "nothing to verify")
@@ -633,7 +634,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         with _phase(phase, f"verifying the closed loop (mode {m})"):
             results.append(verify(game, sol, mode=m, max_configurations=args.max_configurations))
     if args.json:
-        docs = [{"initial_winning": True} | r.to_dict() for r in results]
+        head = {"initial_winning": True, "semantics": sol.semantics}
+        docs = [head | r.to_dict() for r in results]
         _print_json(docs[0] if len(docs) == 1 else {"modes": docs})
         return 0
     from rich.table import Table
@@ -1292,8 +1294,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--mode",
         choices=["paper", "rank", "greedy", "exact"],
         default="paper",
-        help=_help("progress mode (exact: the exact almost-sure controller, --closed-loop only)",
-                   "paper"),
+        help=_help(
+            "progress mode (exact: the exact almost-sure controller, --closed-loop only)", "paper"
+        ),
     )
     x.add_argument(
         "--max-nodes",
