@@ -333,3 +333,18 @@ def check_almost_sure_controller(
     if trap:
         return f"the environment can avoid F from state {min(trap)[0]}"
     return None
+
+
+def played_sets(g, w, allowed):
+    """The winning knowledge sets a controller's own play reaches: from the winning initial
+    sets by allowed moves (the solver need not explore the other winning sets, those
+    reachable only through lost sets or through moves that are never allowed)."""
+    played = {k for k in initial_sets(g) if k in w}
+    todo = list(played)
+    while todo:
+        for _, outs in allowed[todo.pop()]:
+            for a in outs:
+                if a not in played:
+                    played.add(a)
+                    todo.append(a)
+    return played

@@ -17,7 +17,7 @@ from exact_reference import (
     almost_sure_winning,
     check_almost_sure_controller,
     check_sure_controller,
-    initial_sets,
+    played_sets,
     sure_winning,
 )
 from sensynth.cli import main
@@ -124,18 +124,8 @@ def test_almost_sure_matches_reference(g, sensing):
     ctrl = r.almost_sure_controller
     assert ctrl is not None and ctrl.kind == "almost-sure"
     w, allowed = almost_sure_region(g, sensing)
-    # The controller's choices at every winning set its own play reaches (from the winning
-    # initial sets by allowed moves); the solver need not explore the other winning sets
-    # (those reachable only through lost sets or through moves that are never allowed).
-    played = {k for k in initial_sets(g) if k in w}
-    todo = list(played)
-    while todo:
-        for _, outs in allowed[todo.pop()]:
-            for a in outs:
-                if a not in played:
-                    played.add(a)
-                    todo.append(a)
-    for k in played:
+    # The controller's choices at every winning set its own play reaches.
+    for k in played_sets(g, w, allowed):
         if g.owner[min(k)] == 1:
             got = {ref_move(m) for m in ctrl.choices(sorted(k))}
             assert got == {m for m, _ in allowed[k]}

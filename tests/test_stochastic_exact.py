@@ -27,6 +27,7 @@ from exact_reference import (
     almost_sure_winning,
     check_almost_sure_controller,
     check_sure_controller,
+    played_sets,
     sure_winning,
 )
 from sensynth.cli import main
@@ -121,7 +122,8 @@ def check_almost_sure(g: ExactRefGame, game: ss.Game, sensing: bool) -> bool:
     ctrl = r.almost_sure_controller
     assert ctrl is not None
     w, allowed = almost_sure_region(g, sensing)
-    for k in w:
+    # The controller's choices at every winning set its own play reaches.
+    for k in played_sets(g, w, allowed):
         if g.owner[min(k)] == 1:
             assert {ref_move(m) for m in ctrl.choices(sorted(k))} == {m for m, _ in allowed[k]}
     reduced = ss.solve_exact(game, sensing=sensing, objective="almost-sure")
