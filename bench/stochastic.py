@@ -60,14 +60,14 @@ def alone_case(name: str, repeat: int) -> dict[str, Any]:
 
     params, _ = CASES[name]
     builds, solves = [], []
-    for _ in range(1 if params["size"] >= 64 else repeat):
+    for _ in range(repeat):
         t = time.perf_counter()
         game = scenario(params, "random").game()
         builds.append(time.perf_counter() - t)
         t = time.perf_counter()
         sol = ss.solve(game)
         solves.append(time.perf_counter() - t)
-        del sol
+        del sol, game  # one game at a time: the peak is that of one build and solve
     return {
         "build_s": spread(builds),
         "alone_solve_s": spread(solves),
