@@ -10,6 +10,7 @@ import pytest
 
 import sensynth as ss
 from sensynth.cli import main
+from test_pomdp_file import TIGER
 
 pytest.importorskip("stormpy")
 
@@ -18,29 +19,6 @@ MDP = str(DATA / "mdp.nm")
 POMDP = str(DATA / "pomdp.nm")
 REACH = 'Pmax=? [ !"pit" U "goal" ]'
 WON = 'Pmax=? [ F "won" ]'
-
-TIGER = """\
-discount: 0.95
-values: reward
-states: tiger-left tiger-right
-actions: listen open-left open-right
-observations: tiger-left tiger-right
-start: uniform
-T: listen
-identity
-T: open-left
-uniform
-T: open-right
-uniform
-O: listen
-0.85 0.15
-0.15 0.85
-O: open-left
-uniform
-O: open-right
-uniform
-target-observations: tiger-left
-"""
 
 
 def run_json(capsys, *argv: str) -> tuple[int, dict]:
@@ -119,7 +97,7 @@ def test_export_writes_the_controller_and_the_closed_loop_together(tmp_path, cap
 
 def test_a_cassandra_file_on_the_command_line(tmp_path, capsys):
     path = tmp_path / "tiger.pomdp"
-    path.write_text(TIGER)
+    path.write_text(TIGER + "target-observations: tiger-left\n")
     rc, doc = run_json(capsys, "exact", str(path), "--objective", "almost-sure")
     assert rc == 0 and doc["almost_sure"] is True
 
