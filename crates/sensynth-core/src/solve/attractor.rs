@@ -163,16 +163,11 @@ fn visit<W: Word>(word: &mut W, fresh: impl FnOnce() -> u32) -> bool {
     if v == W::UNSEEN {
         v = fresh();
     }
-    if v == W::OUT || v == W::DONE || v == 0 {
-        word.set(v);
-        false
-    } else if v == W::PLAYER || v == 1 {
-        word.set(W::DONE);
-        true
-    } else {
-        word.set(v - 1);
-        false
-    }
+    // As in [`visit_owned`], without a branch on the status.
+    let claims = (v == W::PLAYER) | (v == 1);
+    let counts = (v >= 2) & (v < W::UNSEEN);
+    word.set(if claims { W::DONE } else { v - counts as u32 });
+    claims
 }
 
 /// [`visit`] through a shared reference, by the only thread touching the word at the time
@@ -183,16 +178,13 @@ fn visit_owned<W: Word>(word: &W, fresh: impl FnOnce() -> u32) -> bool {
     if v == W::UNSEEN {
         v = fresh();
     }
-    if v == W::OUT || v == W::DONE || v == 0 {
-        word.store(v);
-        false
-    } else if v == W::PLAYER || v == 1 {
-        word.store(W::DONE);
-        true
-    } else {
-        word.store(v - 1);
-        false
-    }
+    // Without a branch on the status (random on a random game): the player's state and a
+    // counter at 1 are claimed, a counter above 1 counts down, the rest (outside, attracted,
+    // a counter at 0) stays.
+    let claims = (v == W::PLAYER) | (v == 1);
+    let counts = (v >= 2) & (v < W::UNSEEN);
+    word.store(if claims { W::DONE } else { v - counts as u32 });
+    claims
 }
 
 /// One round of a large frontier, blocked: the predecessors of the frontier are first
@@ -253,19 +245,24 @@ fn blocked_round<W: Word>(
             .map(|w| {
                 let (b0, b1) = (w[0], w[1]);
                 let gathered = &gathered;
+                let cap: usize = sizes[b0..b1].iter().sum();
                 scope.spawn(move || {
-                    let mut mine = Vec::new();
+                    // Written at every visit and kept where it claims (no branch on the
+                    // outcome, which is random on a random game).
+                    let mut mine = vec![0u32; cap];
+                    let mut k = 0;
                     for b in b0..b1 {
                         for lists in gathered {
                             for &p in &lists[b] {
-                                if visit_owned(&count[p as usize], || {
+                                let claims = visit_owned(&count[p as usize], || {
                                     successors_in(game, domain, p)
-                                }) {
-                                    mine.push(p);
-                                }
+                                });
+                                mine[k] = p;
+                                k += claims as usize;
                             }
                         }
                     }
+                    mine.truncate(k);
                     mine
                 })
             })

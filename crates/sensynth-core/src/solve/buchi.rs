@@ -348,18 +348,6 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
     }
     bounds.push(n);
     let mut strategy = vec![None; n];
-    // Rows that need the ranks of their targets: those of the system inside Win₁, and of the
-    // states outside it that may have moves into it (the environment's, nature's, the doomed
-    // ones). Win₁ traps the environment and nature (every move of their states in it stays
-    // in it), and a system state outside it that is not doomed has no move into it (it would
-    // win).
-    let needs_lookup = |q: u32, owner: Player, in_z: bool| {
-        if owner == Player::System {
-            in_z || game.is_doomed(q)
-        } else {
-            !in_z
-        }
-    };
     let work = |a: usize, b: usize, mine: &mut [Option<NonZeroU32>]| -> (usize, Vec<u64>) {
         let first = offsets[a] as usize & !63;
         let last = offsets[b] as usize;
@@ -411,8 +399,29 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
             }
             return (first, words);
         }
+        // Explicit games. Allow is the bit of Win₁ of each edge's target, whoever owns the
+        // source (Win₁ traps the environment and nature, and a system state outside it that is
+        // not doomed has no move into it): one pass over the targets without a branch, the
+        // bits of the set read in a table of n / 8 bytes that stays in the cache. (Deciding
+        // it row by row, from the ranks, mispredicted a branch at every other edge of a
+        // random game.) The edges before the part's first row, in its first word, are
+        // computed too: the same bits as the part before writes.
+        if !by_complement {
+            let dst = &g.targets()[first..last];
+            for (w, chunk) in words.iter_mut().zip(dst.chunks(64)) {
+                let mut bits = 0u64;
+                for (j, &d) in chunk.iter().enumerate() {
+                    bits |= (z.contains(d as usize) as u64) << j;
+                }
+                *w = bits;
+            }
+        }
+        // WS, from the rows of the system's states of Win₁ only, in batches of about BATCH
+        // edges: the ranks of a batch's targets are loaded first, in a loop of independent
+        // reads that the processor overlaps (they are cache misses on a large game), then
+        // the batch's rows are decided from them.
         const BATCH: usize = 512;
-        let (mut acts, mut ranks): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+        let mut ranks: Vec<u32> = Vec::new();
         let mut qa = a;
         while qa < b {
             let e0 = offsets[qa] as usize;
@@ -420,82 +429,43 @@ fn strategy_and_allow_with<R: Copy + Into<u32> + Sync>(
             while qb < b && offsets[qb + 1] as usize - e0 <= BATCH {
                 qb += 1;
             }
-            acts.clear();
             ranks.clear();
-            acts.resize(offsets[qb] as usize - e0, 0);
             ranks.resize(offsets[qb] as usize - e0, outside);
+            let sys = |q: u32| game.owner(q) == Player::System && z.contains(q as usize);
             for q in qa..qb {
                 let q = q as u32;
-                let (owner, in_z) = (game.owner(q), z.contains(q as usize));
-                let sys = owner == Player::System && in_z;
-                if (by_complement && !sys) || !needs_lookup(q, owner, in_z) {
-                    continue;
-                }
-                let below = match rank[q as usize].into() {
-                    r if sys && by_complement && r > 0 => r - 1,
-                    _ => u32::MAX,
-                };
-                for (e, act, d) in g.out(q) {
-                    let r = rank[d as usize].into();
-                    acts[e - e0] = act;
-                    ranks[e - e0] = r;
-                    if r == below && r != outside {
-                        // The rest of the row is not read (below): on an implicit product
-                        // reading it would compute its targets.
-                        break;
+                if sys(q) {
+                    for (e, _, d) in g.out(q) {
+                        ranks[e - e0] = rank[d as usize].into();
                     }
                 }
             }
             for q in qa..qb {
                 let q = q as u32;
-                let (owner, in_z) = (game.owner(q), z.contains(q as usize));
-                let sys = owner == Player::System && in_z;
-                if by_complement && !sys {
-                    continue;
-                }
-                if !needs_lookup(q, owner, in_z) {
-                    // Win₁ traps the environment and nature: all of their moves from it stay
-                    // in it (and no move of a system state outside it enters it).
-                    debug_assert!(g.out(q).all(|(_, _, d)| z.contains(d as usize) == in_z));
-                    if in_z && !by_complement {
-                        for e in g.edges(q) {
-                            let k = e - first;
-                            words[k >> 6] |= 1u64 << (k & 63);
-                        }
-                    }
+                if !sys(q) {
                     continue;
                 }
                 // Rows are sorted by action and a system state of layer i > 0 has no
                 // successor below layer i − 1 (it would have joined earlier): its first
                 // successor of layer i − 1 is WS. A target has a rank iff it is in Win₁
-                // (Y = Z at the fixed point), so the rank also decides allow.
-                let own: u32 = if sys { rank[q as usize].into() } else { 0 };
+                // (Y = Z at the fixed point).
+                let own: u32 = rank[q as usize].into();
                 let below = if own > 0 { own - 1 } else { u32::MAX };
-                let mut best: Option<(u32, u32)> = None;
-                let mut found = !sys;
+                let mut best: Option<(u32, usize)> = None;
                 for e in g.edges(q) {
                     let r = ranks[e - e0];
                     if r == outside {
                         continue;
                     }
-                    if !by_complement {
-                        let k = e - first;
-                        words[k >> 6] |= 1u64 << (k & 63);
+                    if best.is_none_or(|(br, _)| r < br) {
+                        best = Some((r, e));
                     }
-                    if !found {
-                        if best.is_none_or(|(br, _)| r < br) {
-                            best = Some((r, acts[e - e0]));
-                        }
-                        if r == below {
-                            if by_complement {
-                                break;
-                            }
-                            found = true;
-                        }
+                    if r == below {
+                        break;
                     }
                 }
-                if let Some((_, act)) = best {
-                    mine[(q as usize) - a] = pack(Some(act));
+                if let Some((_, e)) = best {
+                    mine[(q as usize) - a] = pack(Some(g.action(e)));
                 }
             }
             qa = qb;
