@@ -858,12 +858,14 @@ OINK_SECTION = [
     "the commit that moved to Lace 2, v1.4.1 before it). With network access:",
     "",
     "```",
-    "git clone https://github.com/trolando/oink && cd oink",
-    "cmake -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build --target oink -j",
+    "git clone https://github.com/trolando/oink && cd oink && git checkout fea7cfa^",
+    "cmake -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build --target solve -j",
     "python bench/run.py --oink oink/build/oink",
     "```",
     "",
-    "Without it, check out the pinned Lace tag next to Oink and point FetchContent at it: "
+    "The command-line solver is the CMake target `solve`, whose binary is `build/oink` (the "
+    "target `oink` is the library alone). Without network access, check out the pinned Lace "
+    "tag next to Oink and point FetchContent at it: "
     "`cmake -B build -DCMAKE_BUILD_TYPE=Release -DFETCHCONTENT_SOURCE_DIR_LACE=../lace`. "
     "The figures here were measured with Oink at `fea7cfa^` (the last commit on Lace 1, "
     "PMTL added; the solvers used here are unchanged since) built against Lace v1.4.1. "

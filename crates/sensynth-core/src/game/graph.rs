@@ -572,7 +572,99 @@ const REVERSE_BUCKET_BITS: u32 = 14;
 /// order), then each bucket is counting-sorted on its targets alone, its counters in L2 and
 /// its output one contiguous range. Both passes run in parallel; the result does not depend
 /// on the number of threads.
+///
+/// Targets that follow each other closely in edge order (a product's, numbered breadth-first:
+/// about two thirds of consecutive edges have targets within a bucket of each other, against
+/// 3% on a random game) take [`reverse_index_local`] instead, whose single pass of writes
+/// then stays in the cache and which the two passes were measured slower than (win16's index
+/// 48 → 71 ms).
 pub fn reverse_index(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    if targets_local(dst) {
+        reverse_index_local(offsets, dst)
+    } else {
+        reverse_index_bucketed(offsets, dst)
+    }
+}
+
+/// Do most consecutive edges (on a sample of 4,096 evenly spaced pairs) have targets within
+/// a bucket of [`reverse_index`] of each other?
+fn targets_local(dst: &[u32]) -> bool {
+    if dst.len() < 2 {
+        return false;
+    }
+    let pairs = dst.len() - 1;
+    let sample = pairs.min(4096);
+    let near = (0..sample)
+        .map(|i| i * pairs / sample)
+        .filter(|&e| dst[e].abs_diff(dst[e + 1]) < 1 << REVERSE_BUCKET_BITS)
+        .count();
+    2 * near >= sample
+}
+
+/// [`reverse_index`] by one counting sort on targets: the targets split into one range per
+/// core, each thread counting and filling the predecessor lists of its own range, scanning
+/// every edge in source order (so each list is sorted by source).
+pub fn reverse_index_local(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let n = offsets.len().saturating_sub(1);
+    let m = dst.len();
+    let threads = if m < 1 << 18 {
+        1
+    } else {
+        crate::parallel::threads()
+    };
+    let bounds: Vec<usize> = (0..=threads).map(|t| n * t / threads).collect();
+    // Counts: off[d + 1] = in-degree of d, each thread on its own slice.
+    let mut off = vec![0u32; n + 1];
+    std::thread::scope(|scope| {
+        let mut rest = &mut off[1..];
+        for t in 0..threads {
+            let (slice, r) = std::mem::take(&mut rest).split_at_mut(bounds[t + 1] - bounds[t]);
+            rest = r;
+            let lo = bounds[t];
+            scope.spawn(move || {
+                let hi = lo + slice.len();
+                for &d in dst {
+                    let d = d as usize;
+                    if d >= lo && d < hi {
+                        slice[d - lo] += 1;
+                    }
+                }
+            });
+        }
+    });
+    for i in 0..n {
+        off[i + 1] += off[i];
+    }
+    let mut src = vec![0u32; m];
+    std::thread::scope(|scope| {
+        let mut rest = &mut src[..];
+        let off = &off;
+        for t in 0..threads {
+            let (lo, hi) = (bounds[t], bounds[t + 1]);
+            let len = (off[hi] - off[lo]) as usize;
+            let (part, r) = std::mem::take(&mut rest).split_at_mut(len);
+            rest = r;
+            scope.spawn(move || {
+                let base = off[lo];
+                let mut fill: Vec<u32> = off[lo..hi].iter().map(|&o| o - base).collect();
+                for q in 0..n {
+                    for &d in &dst[offsets[q] as usize..offsets[q + 1] as usize] {
+                        let d = d as usize;
+                        if d >= lo && d < hi {
+                            let f = &mut fill[d - lo];
+                            part[*f as usize] = q as u32;
+                            *f += 1;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    (off, src)
+}
+
+/// [`reverse_index`] in two cache-friendly passes (see there).
+pub fn reverse_index_bucketed(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u32>) {
     let n = offsets.len().saturating_sub(1);
     let m = dst.len();
     if m < 1 << 18 {
@@ -900,14 +992,41 @@ mod tests {
             let want = naive_reverse(g.offsets(), g.targets());
             for t in [1, 2, 3, 8] {
                 crate::parallel::set_threads(Some(t)).unwrap();
-                assert_eq!(
-                    reverse_index(g.offsets(), g.targets()),
-                    want,
-                    "n {n} threads {t}"
-                );
+                for (way, build) in [
+                    (
+                        "bucketed",
+                        reverse_index_bucketed as fn(&[u32], &[u32]) -> _,
+                    ),
+                    ("local", reverse_index_local),
+                    ("chosen", reverse_index),
+                ] {
+                    assert_eq!(
+                        build(g.offsets(), g.targets()),
+                        want,
+                        "n {n} threads {t} {way}"
+                    );
+                }
             }
             crate::parallel::set_threads(None).unwrap();
         }
+    }
+
+    #[test]
+    fn targets_close_in_edge_order_take_the_local_index() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let n = 300_000usize;
+        let (src, act, mut dst) = random_csr(&mut rng, n, 4);
+        assert!(!targets_local(&dst));
+        // Targets near the source's mirror (as a product's sources and targets interleave).
+        for (d, &q) in dst.iter_mut().zip(&src) {
+            *d = ((q as usize + n / 2 + rng.random_range(0..100)) % n) as u32;
+        }
+        assert!(targets_local(&dst));
+        let g = Csr::from_edges(n, &src, &act, &dst, |_, a| a.to_string()).unwrap();
+        assert_eq!(
+            reverse_index(g.offsets(), g.targets()),
+            naive_reverse(g.offsets(), g.targets())
+        );
     }
 
     #[test]
