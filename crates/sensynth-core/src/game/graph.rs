@@ -601,17 +601,33 @@ fn targets_local(dst: &[u32]) -> bool {
     2 * near >= sample
 }
 
-/// [`reverse_index`] by one counting sort on targets: the targets split into one range per
-/// core, each thread counting and filling the predecessor lists of its own range, scanning
-/// every edge in source order (so each list is sorted by source).
+/// [`reverse_index`] by one counting sort on targets, scanning every edge in source order
+/// (so each list is sorted by source): on one thread below 2^18 edges, else with the targets
+/// split into one range per core, each thread counting and filling the lists of its own
+/// range.
 pub fn reverse_index_local(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u32>) {
     let n = offsets.len().saturating_sub(1);
     let m = dst.len();
-    let threads = if m < 1 << 18 {
-        1
-    } else {
-        crate::parallel::threads()
-    };
+    if m < 1 << 18 {
+        let mut off = vec![0u32; n + 1];
+        for &d in dst {
+            off[d as usize + 1] += 1;
+        }
+        for i in 0..n {
+            off[i + 1] += off[i];
+        }
+        let mut fill = off.clone();
+        let mut src = vec![0u32; m];
+        for q in 0..n {
+            for &d in &dst[offsets[q] as usize..offsets[q + 1] as usize] {
+                let f = &mut fill[d as usize];
+                src[*f as usize] = q as u32;
+                *f += 1;
+            }
+        }
+        return (off, src);
+    }
+    let threads = crate::parallel::threads();
     let bounds: Vec<usize> = (0..=threads).map(|t| n * t / threads).collect();
     // Counts: off[d + 1] = in-degree of d, each thread on its own slice.
     let mut off = vec![0u32; n + 1];
@@ -668,23 +684,7 @@ pub fn reverse_index_bucketed(offsets: &[u32], dst: &[u32]) -> (Vec<u32>, Vec<u3
     let n = offsets.len().saturating_sub(1);
     let m = dst.len();
     if m < 1 << 18 {
-        let mut off = vec![0u32; n + 1];
-        for &d in dst {
-            off[d as usize + 1] += 1;
-        }
-        for i in 0..n {
-            off[i + 1] += off[i];
-        }
-        let mut fill = off.clone();
-        let mut src = vec![0u32; m];
-        for q in 0..n {
-            for &d in &dst[offsets[q] as usize..offsets[q + 1] as usize] {
-                let f = &mut fill[d as usize];
-                src[*f as usize] = q as u32;
-                *f += 1;
-            }
-        }
-        return (off, src);
+        return reverse_index_local(offsets, dst);
     }
     let threads = crate::parallel::threads();
     let shift = REVERSE_BUCKET_BITS;

@@ -156,6 +156,18 @@ fn successors_in(game: &Game, domain: &StateSet, p: u32) -> u32 {
         .count() as u32
 }
 
+/// A visit's effect on a word `v` (a fresh counter already computed): the word after, and
+/// whether the visit claims the state. The player's state and a counter at 1 are claimed, a
+/// counter above 1 counts down, the rest (outside, attracted, a counter at 0) stays. Computed
+/// without a branch on the status, which is random on a random game (the branches were
+/// mispredicted about once per visit).
+#[inline]
+fn visited<W: Word>(v: u32) -> (u32, bool) {
+    let claims = (v == W::PLAYER) | (v == 1);
+    let counts = (v >= 2) & (v < W::UNSEEN);
+    (if claims { W::DONE } else { v - counts as u32 }, claims)
+}
+
 /// One predecessor visit on the single-threaded path: does `p` join now?
 #[inline]
 fn visit<W: Word>(word: &mut W, fresh: impl FnOnce() -> u32) -> bool {
@@ -163,10 +175,8 @@ fn visit<W: Word>(word: &mut W, fresh: impl FnOnce() -> u32) -> bool {
     if v == W::UNSEEN {
         v = fresh();
     }
-    // As in [`visit_owned`], without a branch on the status.
-    let claims = (v == W::PLAYER) | (v == 1);
-    let counts = (v >= 2) & (v < W::UNSEEN);
-    word.set(if claims { W::DONE } else { v - counts as u32 });
+    let (after, claims) = visited::<W>(v);
+    word.set(after);
     claims
 }
 
@@ -178,12 +188,8 @@ fn visit_owned<W: Word>(word: &W, fresh: impl FnOnce() -> u32) -> bool {
     if v == W::UNSEEN {
         v = fresh();
     }
-    // Without a branch on the status (random on a random game): the player's state and a
-    // counter at 1 are claimed, a counter above 1 counts down, the rest (outside, attracted,
-    // a counter at 0) stays.
-    let claims = (v == W::PLAYER) | (v == 1);
-    let counts = (v >= 2) & (v < W::UNSEEN);
-    word.store(if claims { W::DONE } else { v - counts as u32 });
+    let (after, claims) = visited::<W>(v);
+    word.store(after);
     claims
 }
 
