@@ -37,6 +37,7 @@ from .sim import SimulationResult, simulate
 from .solve import Solution, solve
 from .storm import MissingDependencyError, from_storm
 from .threads import set_threads, threads
+from .values import Values, values
 from .verify import Verification, design_sensors, replay, verify
 
 __version__: str = _core.__version__
@@ -67,6 +68,7 @@ __all__ = [
     "SensynthError",
     "SimulationResult",
     "Solution",
+    "Values",
     "SpecError",
     "errors",
     "from_hoa",
@@ -80,6 +82,7 @@ __all__ = [
     "solve_exact",
     "threads",
     "translate",
+    "values",
     "Verification",
     "design_sensors",
     "export_closed_loop_drn",

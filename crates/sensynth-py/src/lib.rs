@@ -10,6 +10,7 @@ mod game;
 mod noisy;
 mod planner;
 mod solve;
+mod values;
 
 use pyo3::prelude::*;
 use sensynth_core::composite::StepKind;
@@ -31,6 +32,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<planner::SensingAnswer>()?;
     m.add_class::<controller::ControllerMachine>()?;
     m.add_function(wrap_pyfunction!(solve::solve_buchi, m)?)?;
+    m.add_class::<values::Values>()?;
+    m.add_function(wrap_pyfunction!(values::values, m)?)?;
     m.add_class::<exact::ExactResult>()?;
     m.add_class::<exact::ExactController>()?;
     m.add_function(wrap_pyfunction!(exact::solve_exact, m)?)?;

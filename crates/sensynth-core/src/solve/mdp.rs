@@ -1,0 +1,527 @@
+//! Sound values of one-player stochastic models: a game with one side's moves fixed (a
+//! Markov decision process), or a closed loop. Every state has a [`Role`]: the chooser picks
+//! one of its moves, a chance state moves by its probabilities, a fixed state takes one move,
+//! and a terminal state is won or lost for the chooser.
+//!
+//! Two objectives, both reduced to reachability in the classic way (Baier and Katoen,
+//! *Principles of Model Checking*, 10.6): the chooser's best probability of visiting a set
+//! infinitely often is its best probability of reaching a maximal end component (MEC) that
+//! holds a state of the set ([`max_buchi`]), and its best probability of staying in a set
+//! from some point on is that of reaching a MEC inside the set ([`max_cobuchi`]); won
+//! terminals count as reached. Reachability is then solved by *interval iteration*
+//! (Haddad and Monmege, TCS 2018; Baier, Klein, Leuschner, Parker and Wunderlich, CAV'17):
+//! a lower sequence from 0 and an upper sequence from 1, both monotone and both sound at every
+//! step. The states that cannot reach the target are 0 at once; every MEC among the others is
+//! collapsed (its value is the best value of a move leaving it, which both sequences use), so
+//! no end component is left to hold the upper sequence above the value, and the two sequences
+//! meet. They are run strongly connected component by component, sinks first (Tarjan's order):
+//! a component without a cycle is exact after one update from its successors' bounds, and a
+//! cyclic one iterates (Gauss–Seidel) until its width is at most ε or stops shrinking. The
+//! stopping rule reads the width only, never the change between iterations, so the interval
+//! returned always holds the value.
+
+use std::ops::Range;
+use std::time::Instant;
+
+/// A finite model read by the solvers of this module: states, their moves (edge ids in
+/// consecutive ranges), the moves' targets and, at chance states, their probabilities.
+pub trait Model {
+    /// Number of states.
+    fn num_states(&self) -> usize;
+    /// Edge ids of `q`'s moves.
+    fn edges(&self, q: u32) -> Range<usize>;
+    /// Target of edge `e`.
+    fn dst(&self, e: usize) -> u32;
+    /// Probability of edge `e` of the chance state `q`.
+    fn prob(&self, q: u32, e: usize) -> f64;
+}
+
+/// How a state moves in a one-player model.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// The chooser (the maximiser of the objective) picks a move.
+    Choose,
+    /// The state moves by its probabilities.
+    Chance,
+    /// The state takes the move with this edge id (a fixed strategy).
+    Fixed(u32),
+    /// The play stops, won for the chooser.
+    Win,
+    /// The play stops, lost for the chooser.
+    Lose,
+}
+
+/// Sound bounds on a value per state: `lo[q] ≤ value(q) ≤ hi[q]`.
+#[derive(Clone, Debug, Default)]
+pub struct Bounds {
+    /// Lower bounds.
+    pub lo: Vec<f64>,
+    /// Upper bounds.
+    pub hi: Vec<f64>,
+    /// Did every component reach width ε (within the budget)?
+    pub complete: bool,
+    /// Gauss–Seidel sweeps over cyclic components, summed.
+    pub sweeps: u64,
+}
+
+impl Bounds {
+    /// The largest width hi − lo.
+    pub fn width(&self) -> f64 {
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(l, h)| h - l)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Limits of an iteration.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// The width to reach.
+    pub epsilon: f64,
+    /// Stop (incomplete) once this instant has passed.
+    pub deadline: Option<Instant>,
+}
+
+const NONE: u32 = u32::MAX;
+
+#[inline]
+fn role_edges<M: Model + ?Sized>(m: &M, role: Role, q: u32) -> Range<usize> {
+    match role {
+        Role::Choose | Role::Chance => m.edges(q),
+        Role::Fixed(e) => e as usize..e as usize + 1,
+        Role::Win | Role::Lose => 0..0,
+    }
+}
+
+/// Strongly connected components of the states of `alive`, along the moves their roles
+/// allow, numbered in the order Tarjan's algorithm completes them (every edge leaving a
+/// component goes to a lower number: sinks first).
+pub(crate) struct Components {
+    /// Component of every state (`NONE` outside `alive`).
+    pub comp: Vec<u32>,
+    /// Members of component c: `members[start[c]..start[c + 1]]`.
+    pub members: Vec<u32>,
+    pub start: Vec<u32>,
+}
+
+impl Components {
+    pub fn len(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    pub fn of(&self, c: usize) -> &[u32] {
+        &self.members[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+}
+
+/// Iterative Tarjan over `alive` (O(V + E)).
+pub(crate) fn components<M: Model + ?Sized>(m: &M, role: &[Role], alive: &[bool]) -> Components {
+    let n = m.num_states();
+    let mut index = vec![NONE; n];
+    let mut low = vec![0u32; n];
+    let mut comp = vec![NONE; n];
+    let mut stack: Vec<u32> = Vec::new();
+    let mut members: Vec<u32> = Vec::new();
+    let mut start: Vec<u32> = vec![0];
+    let mut next = 0u32;
+    // (state, next edge to read, end of its edges)
+    let mut call: Vec<(u32, usize, usize)> = Vec::new();
+    for root in 0..n {
+        if !alive[root] || index[root] != NONE {
+            continue;
+        }
+        let r = role_edges(m, role[root], root as u32);
+        call.push((root as u32, r.start, r.end));
+        index[root] = next;
+        low[root] = next;
+        next += 1;
+        stack.push(root as u32);
+        while let Some(top) = call.last_mut() {
+            let v = top.0 as usize;
+            if top.1 < top.2 {
+                let w = m.dst(top.1) as usize;
+                top.1 += 1;
+                if !alive[w] {
+                    continue;
+                }
+                if index[w] == NONE {
+                    index[w] = next;
+                    low[w] = next;
+                    next += 1;
+                    stack.push(w as u32);
+                    let r = role_edges(m, role[w], w as u32);
+                    call.push((w as u32, r.start, r.end));
+                } else if comp[w] == NONE {
+                    // On the stack (not yet in a completed component).
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                call.pop();
+                if let Some(p) = call.last() {
+                    let p = p.0 as usize;
+                    low[p] = low[p].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    let c = start.len() as u32 - 1;
+                    while let Some(w) = stack.pop() {
+                        comp[w as usize] = c;
+                        members.push(w);
+                        if w as usize == v {
+                            break;
+                        }
+                    }
+                    start.push(members.len() as u32);
+                }
+            }
+        }
+    }
+    Components {
+        comp,
+        members,
+        start,
+    }
+}
+
+/// Maximal end components inside `alive` (the classic refinement: components, then drop the
+/// states that cannot stay in theirs: a chance or fixed state with a move leaving it, a
+/// chooser without a move staying in it; repeat). Returns the MEC id of every state (`NONE`
+/// outside every MEC) and the number of MECs.
+pub(crate) fn end_components<M: Model + ?Sized>(
+    m: &M,
+    role: &[Role],
+    mut alive: Vec<bool>,
+) -> (Vec<u32>, usize) {
+    loop {
+        let c = components(m, role, &alive);
+        let mut changed = false;
+        for q in 0..alive.len() {
+            if !alive[q] {
+                continue;
+            }
+            let same = |e: usize| {
+                let w = m.dst(e) as usize;
+                alive[w] && c.comp[w] == c.comp[q]
+            };
+            let keep = match role[q] {
+                Role::Chance | Role::Fixed(_) => role_edges(m, role[q], q as u32).all(same),
+                Role::Choose => m.edges(q as u32).any(same),
+                Role::Win | Role::Lose => false,
+            };
+            if !keep {
+                alive[q] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            // Renumber the surviving components densely.
+            let mut id = vec![NONE; c.len()];
+            let mut count = 0usize;
+            let mut mec = vec![NONE; alive.len()];
+            for q in 0..alive.len() {
+                if alive[q] {
+                    let k = c.comp[q] as usize;
+                    if id[k] == NONE {
+                        id[k] = count as u32;
+                        count += 1;
+                    }
+                    mec[q] = id[k];
+                }
+            }
+            return (mec, count);
+        }
+    }
+}
+
+/// The chooser's best probability of reaching `target` (a won terminal counts only if it is
+/// in `target`), as sound bounds of width at most `limits.epsilon` (see the module docs).
+pub fn max_reach<M: Model + ?Sized>(
+    m: &M,
+    role: &[Role],
+    target: &[bool],
+    limits: Limits,
+) -> Bounds {
+    let n = m.num_states();
+    let alive: Vec<bool> = target.iter().map(|&t| !t).collect();
+    let comps = components(m, role, &alive);
+    // Which components reach the target: sinks first, so every successor outside a
+    // component is decided when it is read.
+    let mut reach = vec![false; n];
+    let mut comp_reach = vec![false; comps.len()];
+    for (c, cr) in comp_reach.iter_mut().enumerate() {
+        let r = comps.of(c).iter().any(|&q| {
+            role_edges(m, role[q as usize], q).any(|e| {
+                let w = m.dst(e) as usize;
+                target[w] || (comps.comp[w] != c as u32 && reach[w])
+            })
+        });
+        *cr = r;
+        if r {
+            for &q in comps.of(c) {
+                reach[q as usize] = true;
+            }
+        }
+    }
+    let maybe: Vec<bool> = (0..n).map(|q| reach[q] && !target[q]).collect();
+    let (mec, num_mecs) = end_components(m, role, maybe.clone());
+    let mut lo: Vec<f64> = target.iter().map(|&t| if t { 1.0 } else { 0.0 }).collect();
+    let mut hi: Vec<f64> = (0..n)
+        .map(|q| if target[q] || maybe[q] { 1.0 } else { 0.0 })
+        .collect();
+    let mut mec_members: Vec<Vec<u32>> = vec![Vec::new(); num_mecs];
+    for q in 0..n {
+        if mec[q] != NONE {
+            mec_members[mec[q] as usize].push(q as u32);
+        }
+    }
+    let mut complete = true;
+    let mut sweeps = 0u64;
+    let eps = limits.epsilon;
+    // One state's update from its successors' bounds (not for MEC members).
+    let update = |q: u32, lo: &[f64], hi: &[f64]| -> (f64, f64) {
+        match role[q as usize] {
+            Role::Choose => m.edges(q).fold((0.0f64, 0.0f64), |(l, h), e| {
+                let w = m.dst(e) as usize;
+                (l.max(lo[w]), h.max(hi[w]))
+            }),
+            Role::Chance => m.edges(q).fold((0.0, 0.0), |(l, h), e| {
+                let w = m.dst(e) as usize;
+                let p = m.prob(q, e);
+                (l + p * lo[w], h + p * hi[w])
+            }),
+            Role::Fixed(e) => {
+                let w = m.dst(e as usize) as usize;
+                (lo[w], hi[w])
+            }
+            Role::Win | Role::Lose => (lo[q as usize], hi[q as usize]),
+        }
+    };
+    // A MEC's value: the best move leaving it (only choosers have such moves).
+    let mec_value = |k: usize, lo: &[f64], hi: &[f64]| -> (f64, f64) {
+        let mut best = (0.0f64, 0.0f64);
+        for &q in &mec_members[k] {
+            if role[q as usize] != Role::Choose {
+                continue;
+            }
+            for e in m.edges(q) {
+                let w = m.dst(e) as usize;
+                if mec[w] != k as u32 {
+                    best = (best.0.max(lo[w]), best.1.max(hi[w]));
+                }
+            }
+        }
+        best
+    };
+    let mut comp_mecs: Vec<u32> = Vec::new();
+    for (c, &cr) in comp_reach.iter().enumerate() {
+        if !cr {
+            continue;
+        }
+        let members = comps.of(c);
+        let cyclic = members.len() > 1
+            || role_edges(m, role[members[0] as usize], members[0]).any(|e| m.dst(e) == members[0]);
+        if !cyclic {
+            let q = members[0];
+            let (l, h) = update(q, &lo, &hi);
+            lo[q as usize] = l;
+            hi[q as usize] = h.min(1.0);
+            continue;
+        }
+        comp_mecs.clear();
+        comp_mecs.extend(
+            members
+                .iter()
+                .map(|&q| mec[q as usize])
+                .filter(|&k| k != NONE),
+        );
+        comp_mecs.sort_unstable();
+        comp_mecs.dedup();
+        loop {
+            sweeps += 1;
+            let mut width = 0.0f64;
+            let mut change = 0.0f64;
+            for &q in members {
+                if mec[q as usize] != NONE {
+                    continue;
+                }
+                let (l, h) = update(q, &lo, &hi);
+                // Both sequences are monotone: keep the better bound (rounding cannot undo
+                // progress).
+                let (l, h) = (l.max(lo[q as usize]), h.min(hi[q as usize]));
+                change = change.max(l - lo[q as usize]).max(hi[q as usize] - h);
+                lo[q as usize] = l;
+                hi[q as usize] = h;
+            }
+            for &k in comp_mecs.iter() {
+                let (l, h) = mec_value(k as usize, &lo, &hi);
+                for &q in &mec_members[k as usize] {
+                    let (l, h) = (l.max(lo[q as usize]), h.min(hi[q as usize]));
+                    change = change.max(l - lo[q as usize]).max(hi[q as usize] - h);
+                    lo[q as usize] = l;
+                    hi[q as usize] = h;
+                }
+            }
+            for &q in members {
+                width = width.max(hi[q as usize] - lo[q as usize]);
+            }
+            if width <= eps || change <= 1e-15 {
+                break;
+            }
+            if sweeps & 63 == 0 && limits.deadline.is_some_and(|d| Instant::now() > d) {
+                complete = false;
+                break;
+            }
+        }
+    }
+    let bounds = Bounds {
+        lo,
+        hi,
+        complete,
+        sweeps,
+    };
+    let complete = bounds.complete && bounds.width() <= eps;
+    Bounds { complete, ..bounds }
+}
+
+/// The chooser's best probability of visiting `hit` infinitely often (or of stopping at a
+/// won terminal): reachability of the MECs that hold a state of `hit`.
+pub fn max_buchi<M: Model + ?Sized>(m: &M, role: &[Role], hit: &[bool], limits: Limits) -> Bounds {
+    let alive: Vec<bool> = role
+        .iter()
+        .map(|r| !matches!(r, Role::Win | Role::Lose))
+        .collect();
+    let (mec, num) = end_components(m, role, alive);
+    let mut accepting = vec![false; num];
+    for q in 0..mec.len() {
+        if mec[q] != NONE && hit[q] {
+            accepting[mec[q] as usize] = true;
+        }
+    }
+    let target: Vec<bool> = (0..mec.len())
+        .map(|q| role[q] == Role::Win || (mec[q] != NONE && accepting[mec[q] as usize]))
+        .collect();
+    max_reach(m, role, &target, limits)
+}
+
+/// The chooser's best probability of staying in `stay` from some point on (or of stopping
+/// at a won terminal): reachability of the MECs inside `stay`.
+pub fn max_cobuchi<M: Model + ?Sized>(
+    m: &M,
+    role: &[Role],
+    stay: &[bool],
+    limits: Limits,
+) -> Bounds {
+    let alive: Vec<bool> = role
+        .iter()
+        .zip(stay)
+        .map(|(r, &s)| s && !matches!(r, Role::Win | Role::Lose))
+        .collect();
+    let (mec, _) = end_components(m, role, alive);
+    let target: Vec<bool> = (0..mec.len())
+        .map(|q| role[q] == Role::Win || mec[q] != NONE)
+        .collect();
+    max_reach(m, role, &target, limits)
+}
+
+/// A model given by arrays: `offsets` (per state, into `dst`/`prob`), targets, and the
+/// probability of every edge (read at chance states only).
+#[derive(Clone, Debug, Default)]
+pub struct ExplicitModel {
+    /// Edge ranges: the edges of q are `offsets[q]..offsets[q + 1]`.
+    pub offsets: Vec<usize>,
+    /// Target of every edge.
+    pub dst: Vec<u32>,
+    /// Probability of every edge.
+    pub prob: Vec<f64>,
+}
+
+impl Model for ExplicitModel {
+    fn num_states(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+    fn edges(&self, q: u32) -> Range<usize> {
+        self.offsets[q as usize]..self.offsets[q as usize + 1]
+    }
+    fn dst(&self, e: usize) -> u32 {
+        self.dst[e]
+    }
+    fn prob(&self, _q: u32, e: usize) -> f64 {
+        self.prob[e]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(rows: &[&[(u32, f64)]]) -> ExplicitModel {
+        let mut m = ExplicitModel {
+            offsets: vec![0],
+            ..Default::default()
+        };
+        for row in rows {
+            for &(d, p) in row.iter() {
+                m.dst.push(d);
+                m.prob.push(p);
+            }
+            m.offsets.push(m.dst.len());
+        }
+        m
+    }
+
+    const LIM: Limits = Limits {
+        epsilon: 1e-9,
+        deadline: None,
+    };
+
+    #[test]
+    fn coin_reach() {
+        // 0: chance ½ → 1 (target), ½ → 0 (itself): reaches 1 surely.
+        let m = model(&[&[(1, 0.5), (0, 0.5)], &[]]);
+        let role = [Role::Chance, Role::Win];
+        let b = max_reach(&m, &role, &[false, true], LIM);
+        assert!(b.complete);
+        assert!((b.lo[0] - 1.0).abs() < 1e-9 && b.hi[0] >= 1.0 - 1e-12);
+    }
+
+    #[test]
+    fn end_component_collapsed() {
+        // 0 ↔ 1 chooser loop (an end component), 1 can exit to a coin 2: ½ goal 3, ½ sink 4.
+        let m = model(&[
+            &[(1, 1.0)],
+            &[(0, 1.0), (2, 1.0)],
+            &[(3, 0.5), (4, 0.5)],
+            &[],
+            &[],
+        ]);
+        let role = [
+            Role::Choose,
+            Role::Choose,
+            Role::Chance,
+            Role::Win,
+            Role::Lose,
+        ];
+        let b = max_reach(&m, &role, &[false, false, false, true, false], LIM);
+        assert!(b.complete, "{b:?}");
+        for q in 0..3 {
+            assert!(b.lo[q] <= 0.5 + 1e-12 && b.hi[q] >= 0.5 - 1e-12, "{b:?}");
+            assert!(b.hi[q] - b.lo[q] <= 1e-9);
+        }
+    }
+
+    #[test]
+    fn buchi_and_cobuchi() {
+        // 0 chooser: self-loop (in F) or to 1; 1 chance ½ → 0, ½ → 2; 2 absorbing outside F.
+        let m = model(&[&[(0, 1.0), (1, 1.0)], &[(0, 0.5), (2, 0.5)], &[(2, 1.0)]]);
+        let role = [Role::Choose, Role::Chance, Role::Fixed(3)];
+        let f = [true, false, false];
+        let b = max_buchi(&m, &role, &f, LIM);
+        assert!((b.lo[0] - 1.0).abs() < 1e-9 && (b.lo[1] - 0.5).abs() < 1e-9);
+        assert!(b.hi[2] == 0.0);
+        let stay = [false, true, true];
+        let c = max_cobuchi(&m, &role, &stay, LIM);
+        assert!((c.lo[0] - 1.0).abs() < 1e-9, "{c:?}");
+        assert!((c.lo[2] - 1.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,592 @@
+//! Values of 2½-player Büchi games, as certified intervals.
+//!
+//! value(q) = sup_σ inf_τ Pr_q^{σ,τ}[F infinitely often], random states moving by their
+//! probabilities. Turn-based stochastic Büchi games have pure memoryless optimal strategies
+//! for both players (Chatterjee, Jurdziński and Henzinger, SODA'04), so the value is
+//! `max_σ val(σ) = min_τ val(τ)` over pure memoryless strategies, where val(σ) is the value of
+//! the Markov decision process left to the adversary once σ is fixed, and val(τ) that of the
+//! one left to the system once τ is fixed.
+//!
+//! **Soundness comes from evaluation, not from the search.** Whatever strategies the search
+//! finds, the result reports lo = the lower end of a sound interval for val(σ) and hi = the
+//! upper end of one for val(τ) ([`super::mdp`]: end components and interval iteration), so
+//! lo ≤ val(σ) ≤ value ≤ val(τ) ≤ hi holds for every state, at every stage. The search only
+//! decides how fast the two meet; the result is *complete* when hi − lo ≤ ε everywhere.
+//!
+//! **Where numbers are needed.** Win₁ of the qualitative solver ([`super::buchi`]) is exactly
+//! the value-1 region, and WS wins there almost surely, so those states are 1 and the
+//! strategies there are WS (for the adversary any move: all stay in Win₁). States from which
+//! no path reaches F or a won stop are 0.
+//!
+//! **The search** is strategy iteration for each side, with the improvement step of
+//! Chatterjee and Henzinger (*strategy improvement for stochastic parity games*, STACS'06) in
+//! the form of its fixed point: given the current values v, a side's new strategy plays,
+//! within each *value class* (states of equal v), a positive attractor strategy towards the
+//! class's good exits. For the system: the moves that keep v (a profitable switch when v grows),
+//! towards F, the random states with a successor in another class (whose average keeps v) and
+//! the adversary states that can only leave upwards; for the adversary, dually, towards the
+//! largest set where it can keep the play out of F within the class, and its own good exits.
+//! With exact values these are the optimal strategies of CJH'04 (in each class of value r > 0
+//! the system wins "F or exit" almost surely, and v is a martingale under its strategy); the
+//! search stops when a side's strategy no longer changes or the interval is tight.
+
+use super::buchi::Solution;
+use super::mdp::{self, Bounds, Limits, Model, Role};
+use crate::error::{Error, Result};
+use crate::game::{Game, Player};
+use std::collections::VecDeque;
+use std::ops::Range;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Default width of the intervals.
+pub const DEFAULT_EPSILON: f64 = 1e-6;
+
+impl Model for Game {
+    fn num_states(&self) -> usize {
+        Game::num_states(self)
+    }
+    fn edges(&self, q: u32) -> Range<usize> {
+        self.graph.graph.edges(q)
+    }
+    fn dst(&self, e: usize) -> u32 {
+        self.graph.graph.dst(e)
+    }
+    fn prob(&self, q: u32, e: usize) -> f64 {
+        self.probability(q, e)
+    }
+}
+
+/// Options of [`values`].
+#[derive(Clone, Copy, Debug)]
+pub struct ValueOptions {
+    /// The largest width hi − lo allowed (0 < ε < 1).
+    pub epsilon: f64,
+    /// Rounds of strategy iteration per side, at most.
+    pub max_iterations: u32,
+    /// Stop (incomplete) once this instant has passed.
+    pub deadline: Option<Instant>,
+}
+
+impl Default for ValueOptions {
+    fn default() -> Self {
+        ValueOptions {
+            epsilon: DEFAULT_EPSILON,
+            max_iterations: 100,
+            deadline: None,
+        }
+    }
+}
+
+/// Check that `epsilon` is a width the solver can be asked for.
+pub fn check_epsilon(epsilon: f64) -> Result<()> {
+    if !(epsilon > 0.0 && epsilon < 1.0) {
+        return Err(Error::invalid(format!(
+            "epsilon must be strictly between 0 and 1, got {epsilon}"
+        )));
+    }
+    Ok(())
+}
+
+/// The values of a game: an interval per state, the two strategies that certify it, and the
+/// game they belong to.
+#[derive(Clone, Debug)]
+pub struct Values {
+    solution: Solution,
+    /// Lower bounds: the system's strategy gets at least this against every adversary.
+    pub lo: Vec<f64>,
+    /// Upper bounds: against the adversary's strategy no system strategy gets more.
+    pub hi: Vec<f64>,
+    /// The system's action id at every system state that has a move.
+    pub strategy: Vec<Option<u32>>,
+    /// The adversary's action id at every environment state that has a move.
+    pub adversary: Vec<Option<u32>>,
+    /// The width asked for.
+    pub epsilon: f64,
+    /// Is hi − lo ≤ ε at every state?
+    pub complete: bool,
+    /// Strategy evaluations made (both sides).
+    pub evaluations: u32,
+}
+
+impl Values {
+    /// The solution (and game) the values belong to.
+    pub fn solution(&self) -> &Solution {
+        &self.solution
+    }
+
+    /// The game.
+    pub fn game(&self) -> &Arc<Game> {
+        self.solution.game()
+    }
+
+    /// The interval at the initial states: the smallest lower and the smallest upper bound.
+    pub fn initial(&self) -> (f64, f64) {
+        let init = &self.game().graph.initial;
+        let lo = init
+            .iter()
+            .map(|&q| self.lo[q as usize])
+            .fold(1.0, f64::min);
+        let hi = init
+            .iter()
+            .map(|&q| self.hi[q as usize])
+            .fold(1.0, f64::min);
+        (lo, hi)
+    }
+}
+
+/// How the game's states move once one side's strategy is fixed.
+fn roles(
+    game: &Game,
+    fixed: Player,
+    strategy: &[Option<u32>],
+    shortcut: Option<&Solution>,
+) -> Vec<Role> {
+    let n = game.num_states();
+    let g = &game.graph.graph;
+    // The roles of the MDP where the side that is not `fixed` chooses; Win/Lose are for the
+    // chooser. The system's MDP maximises Büchi; the adversary's maximises co-Büchi.
+    let system_chooses = fixed == Player::Environment;
+    (0..n as u32)
+        .map(|q| {
+            let won_for_system = |w: bool| {
+                if w == system_chooses {
+                    Role::Win
+                } else {
+                    Role::Lose
+                }
+            };
+            if game.is_doomed(q) {
+                return won_for_system(false);
+            }
+            if let Some(sol) = shortcut {
+                if sol.is_winning(q) {
+                    return won_for_system(true);
+                }
+            }
+            let owner = game.owner(q);
+            if g.degree(q) == 0 {
+                // No move: lost for the player who must move (nature always moves).
+                return won_for_system(owner != Player::System);
+            }
+            match owner {
+                Player::Random => Role::Chance,
+                p if p == fixed => match strategy[q as usize] {
+                    Some(a) => g
+                        .out(q)
+                        .find(|&(_, act, _)| act == a)
+                        .map(|(e, _, _)| Role::Fixed(e as u32))
+                        .unwrap_or(Role::Chance),
+                    // No strategy given (cannot happen for states with moves): chance.
+                    None => Role::Chance,
+                },
+                _ => Role::Choose,
+            }
+        })
+        .collect()
+}
+
+/// Sound bounds on val(σ), the value of the system's strategy σ against its best adversary,
+/// per state. With `shortcut`, the states of Win₁ are 1 (σ must be WS there).
+pub fn evaluate_system(
+    game: &Game,
+    sigma: &[Option<u32>],
+    shortcut: Option<&Solution>,
+    limits: Limits,
+) -> Bounds {
+    let role = roles(game, Player::System, sigma, shortcut);
+    let stay: Vec<bool> = (0..game.num_states())
+        .map(|q| !game.accepting.contains(q))
+        .collect();
+    let co = mdp::max_cobuchi(game, &role, &stay, limits);
+    Bounds {
+        lo: co.hi.iter().map(|h| (1.0 - h).max(0.0)).collect(),
+        hi: co.lo.iter().map(|l| (1.0 - l).min(1.0)).collect(),
+        complete: co.complete,
+        sweeps: co.sweeps,
+    }
+}
+
+/// Sound bounds on val(τ), the best value of a system strategy against the adversary's τ.
+pub fn evaluate_adversary(
+    game: &Game,
+    tau: &[Option<u32>],
+    shortcut: Option<&Solution>,
+    limits: Limits,
+) -> Bounds {
+    let role = roles(game, Player::Environment, tau, shortcut);
+    let hit: Vec<bool> = (0..game.num_states())
+        .map(|q| game.accepting.contains(q))
+        .collect();
+    mdp::max_buchi(game, &role, &hit, limits)
+}
+
+const INF: u32 = u32::MAX;
+
+/// The system's class strategy for the values `v` (see the module docs): at every system
+/// state outside Win₁ with moves, a move keeping v (within `tol`) towards the least attractor
+/// rank of F and the class's good exits.
+fn system_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
+    let game = sol.game();
+    let g = &game.graph.graph;
+    let n = game.num_states();
+    let best = |q: u32| g.out(q).map(|(_, _, s)| v[s as usize]).fold(0.0, f64::max);
+    let mut rank = vec![INF; n];
+    let mut count = vec![0u32; n];
+    let mut queue = VecDeque::new();
+    for q in 0..n as u32 {
+        let qi = q as usize;
+        if game.is_doomed(q) {
+            continue;
+        }
+        let owner = game.owner(q);
+        let deg = g.degree(q);
+        let target = sol.is_winning(q)
+            || (deg == 0 && owner != Player::System)
+            || (deg > 0 && game.accepting.contains(qi))
+            || match owner {
+                Player::Random => g
+                    .out(q)
+                    .any(|(_, _, s)| (v[s as usize] - v[qi]).abs() > tol),
+                Player::Environment => g.out(q).any(|(_, _, s)| v[s as usize] > v[qi] + tol),
+                Player::System => false,
+            };
+        if target {
+            rank[qi] = 0;
+            queue.push_back(q);
+        } else if owner == Player::Environment {
+            count[qi] = deg as u32;
+        }
+    }
+    while let Some(s) = queue.pop_front() {
+        let r = rank[s as usize] + 1;
+        game.rev.for_each_pred(s, |p| {
+            let pi = p as usize;
+            if rank[pi] != INF || game.is_doomed(p) {
+                return;
+            }
+            let join = match game.owner(p) {
+                Player::Environment => {
+                    count[pi] -= 1;
+                    count[pi] == 0
+                }
+                Player::Random => true,
+                Player::System => v[s as usize] >= best(p) - tol,
+            };
+            if join {
+                rank[pi] = r;
+                queue.push_back(p);
+            }
+        });
+    }
+    (0..n as u32)
+        .map(|q| {
+            if game.owner(q) != Player::System || g.degree(q) == 0 {
+                return None;
+            }
+            if sol.is_winning(q) {
+                return sol.strategy(q);
+            }
+            let b = best(q);
+            g.out(q)
+                .filter(|&(_, _, s)| v[s as usize] >= b - tol)
+                .min_by(|x, y| {
+                    let (rx, ry) = (rank[x.2 as usize], rank[y.2 as usize]);
+                    rx.cmp(&ry)
+                        .then(v[y.2 as usize].total_cmp(&v[x.2 as usize]))
+                        .then(x.0.cmp(&y.0))
+                })
+                .map(|(_, a, _)| a)
+        })
+        .collect()
+}
+
+/// The adversary's class strategy for the values `v` (see the module docs): the largest set
+/// X where it keeps the play out of F (or at its good exits) within the classes, and moves
+/// keeping v towards the least attractor rank of X elsewhere.
+fn adversary_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
+    let game = sol.game();
+    let g = &game.graph.graph;
+    let n = game.num_states();
+    let worst = |q: u32| g.out(q).map(|(_, _, s)| v[s as usize]).fold(1.0, f64::min);
+    let opt = |q: u32, s: u32| v[s as usize] <= worst(q) + tol;
+    // Good stops and exits for the adversary.
+    let good: Vec<bool> = (0..n as u32)
+        .map(|q| {
+            let qi = q as usize;
+            if game.is_doomed(q) {
+                return true;
+            }
+            if sol.is_winning(q) {
+                return false;
+            }
+            let owner = game.owner(q);
+            if g.degree(q) == 0 {
+                return owner == Player::System;
+            }
+            match owner {
+                Player::Random => g
+                    .out(q)
+                    .any(|(_, _, s)| (v[s as usize] - v[qi]).abs() > tol),
+                Player::System => g.out(q).any(|(_, _, s)| v[s as usize] < v[qi] - tol),
+                Player::Environment => false,
+            }
+        })
+        .collect();
+    // X: the greatest set of good states and states outside F (and Win₁, and won stops) that
+    // the adversary can keep the play in.
+    let mut in_x: Vec<bool> = (0..n as u32)
+        .map(|q| {
+            let qi = q as usize;
+            good[qi] || (!sol.is_winning(q) && g.degree(q) > 0 && !game.accepting.contains(qi))
+        })
+        .collect();
+    let mut count = vec![0u32; n];
+    let mut removed = VecDeque::new();
+    for q in 0..n as u32 {
+        let qi = q as usize;
+        if !in_x[qi] || good[qi] {
+            continue;
+        }
+        let keep = match game.owner(q) {
+            Player::Environment => {
+                count[qi] = g
+                    .out(q)
+                    .filter(|&(_, _, s)| in_x[s as usize] && opt(q, s))
+                    .count() as u32;
+                count[qi] > 0
+            }
+            _ => g.out(q).all(|(_, _, s)| in_x[s as usize]),
+        };
+        if !keep {
+            removed.push_back(q);
+        }
+    }
+    for &q in &removed {
+        in_x[q as usize] = false;
+    }
+    while let Some(s) = removed.pop_front() {
+        game.rev.for_each_pred(s, |p| {
+            let pi = p as usize;
+            if !in_x[pi] || good[pi] {
+                return;
+            }
+            let drop = match game.owner(p) {
+                Player::Environment => {
+                    if opt(p, s) {
+                        count[pi] -= 1;
+                    }
+                    count[pi] == 0
+                }
+                _ => true,
+            };
+            if drop {
+                in_x[pi] = false;
+                removed.push_back(p);
+            }
+        });
+    }
+    // The adversary's positive attractor to X.
+    let mut rank = vec![INF; n];
+    let mut queue = VecDeque::new();
+    for q in 0..n as u32 {
+        let qi = q as usize;
+        if in_x[qi] {
+            rank[qi] = 0;
+            queue.push_back(q);
+        } else if game.owner(q) == Player::System {
+            count[qi] = g.degree(q) as u32;
+        }
+    }
+    while let Some(s) = queue.pop_front() {
+        let r = rank[s as usize] + 1;
+        game.rev.for_each_pred(s, |p| {
+            let pi = p as usize;
+            if rank[pi] != INF || game.is_doomed(p) || sol.is_winning(p) {
+                return;
+            }
+            let join = match game.owner(p) {
+                Player::System => {
+                    count[pi] -= 1;
+                    count[pi] == 0
+                }
+                Player::Random => true,
+                Player::Environment => opt(p, s),
+            };
+            if join {
+                rank[pi] = r;
+                queue.push_back(p);
+            }
+        });
+    }
+    (0..n as u32)
+        .map(|q| {
+            if game.owner(q) != Player::Environment || g.degree(q) == 0 {
+                return None;
+            }
+            let qi = q as usize;
+            let mut moves = g.out(q).filter(|&(_, _, s)| opt(q, s));
+            if in_x[qi] && !good[qi] {
+                return moves.find(|&(_, _, s)| in_x[s as usize]).map(|(_, a, _)| a);
+            }
+            moves
+                .min_by(|x, y| {
+                    let (rx, ry) = (rank[x.2 as usize], rank[y.2 as usize]);
+                    rx.cmp(&ry)
+                        .then(v[x.2 as usize].total_cmp(&v[y.2 as usize]))
+                        .then(x.0.cmp(&y.0))
+                })
+                .map(|(_, a, _)| a)
+        })
+        .collect()
+}
+
+fn midpoint(b: &Bounds) -> Vec<f64> {
+    b.lo.iter().zip(&b.hi).map(|(l, h)| 0.5 * (l + h)).collect()
+}
+
+/// Is `new` nowhere worse than `old` (for the side whose bounds grow when it improves)?
+fn no_worse(new: &[f64], old: &[f64], tol: f64, up: bool) -> bool {
+    new.iter()
+        .zip(old)
+        .all(|(&a, &b)| if up { a >= b - tol } else { a <= b + tol })
+}
+
+/// The values of the solution's game, as intervals of width at most `opts.epsilon` where the
+/// search completes (see the module docs). `sol` gives Win₁ (value 1) and WS.
+pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
+    check_epsilon(opts.epsilon)?;
+    let game = sol.game().clone();
+    let n = game.num_states();
+    let eps = opts.epsilon;
+    let limits = Limits {
+        epsilon: eps / 8.0,
+        deadline: opts.deadline,
+    };
+    let tol = eps / 2.0;
+    let timed_out = || opts.deadline.is_some_and(|d| Instant::now() > d);
+    let mut evaluations = 0u32;
+    // Start: 1 on Win₁, 0 elsewhere (the system heads for F and Win₁ with positive probability).
+    let start: Vec<f64> = (0..n as u32)
+        .map(|q| if sol.is_winning(q) { 1.0 } else { 0.0 })
+        .collect();
+    let mut sigma = system_step(sol, &start, tol);
+    let mut low = evaluate_system(&game, &sigma, Some(sol), limits);
+    evaluations += 1;
+    let mut tau = adversary_step(sol, &midpoint(&low), tol);
+    let mut high = evaluate_adversary(&game, &tau, Some(sol), limits);
+    evaluations += 1;
+    let gap = |low: &Bounds, high: &Bounds| {
+        low.lo
+            .iter()
+            .zip(&high.hi)
+            .map(|(l, h)| h - l)
+            .fold(0.0, f64::max)
+    };
+    let mut rounds = 0u32;
+    while gap(&low, &high) > eps && rounds < opts.max_iterations && !timed_out() {
+        rounds += 1;
+        let mut changed = false;
+        // Both sides improve from the best estimate so far.
+        let estimate: Vec<f64> = low
+            .lo
+            .iter()
+            .zip(&high.hi)
+            .map(|(&l, &h)| 0.5 * (l + h))
+            .collect();
+        let from_low = midpoint(&low);
+        for v in [&from_low, &estimate] {
+            let s = system_step(sol, v, tol);
+            if s != sigma {
+                let b = evaluate_system(&game, &s, Some(sol), limits);
+                evaluations += 1;
+                if no_worse(&b.lo, &low.lo, tol / 4.0, true) && b.lo != low.lo {
+                    sigma = s;
+                    low = b;
+                    changed = true;
+                    break;
+                }
+            }
+        }
+        if gap(&low, &high) <= eps || timed_out() {
+            break;
+        }
+        let from_high = midpoint(&high);
+        for v in [&from_high, &midpoint(&low), &estimate] {
+            let t = adversary_step(sol, v, tol);
+            if t != tau {
+                let b = evaluate_adversary(&game, &t, Some(sol), limits);
+                evaluations += 1;
+                if no_worse(&b.hi, &high.hi, tol / 4.0, false) && b.hi != high.hi {
+                    tau = t;
+                    high = b;
+                    changed = true;
+                    break;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let complete = gap(&low, &high) <= eps;
+    // The adversary's strategy inside Win₁ is arbitrary (every move stays there): its first.
+    let g = &game.graph.graph;
+    for q in 0..n as u32 {
+        if tau[q as usize].is_none() && game.owner(q) == Player::Environment && g.degree(q) > 0 {
+            tau[q as usize] = g.out(q).next().map(|(_, a, _)| a);
+        }
+    }
+    let hi: Vec<f64> = high
+        .hi
+        .iter()
+        .zip(&low.lo)
+        .map(|(&h, &l)| h.max(l))
+        .collect();
+    Ok(Values {
+        solution: sol.clone(),
+        lo: low.lo,
+        hi,
+        strategy: sigma,
+        adversary: tau,
+        epsilon: eps,
+        complete,
+        evaluations,
+    })
+}
+
+/// What [`certify`] found.
+#[derive(Clone, Debug)]
+pub struct Certificate {
+    /// Sound bounds on val(σ), evaluated on the whole game (Win₁ included).
+    pub system: Bounds,
+    /// Sound bounds on val(τ), evaluated on the whole game.
+    pub adversary: Bounds,
+    /// Do the fresh bounds confirm lo ≤ val(σ) and val(τ) ≤ hi at every state, up to their
+    /// own width (ε/64)?
+    pub holds: bool,
+    /// The first state where it does not.
+    pub failure: Option<u32>,
+}
+
+/// Re-check the values on their own: evaluate σ and τ again on the whole game (no shortcut
+/// through Win₁), each on its own Markov decision process, and compare with lo and hi.
+pub fn certify(values: &Values, deadline: Option<Instant>) -> Certificate {
+    let game = values.game();
+    let limits = Limits {
+        epsilon: values.epsilon / 64.0,
+        deadline,
+    };
+    let system = evaluate_system(game, &values.strategy, None, limits);
+    let adversary = evaluate_adversary(game, &values.adversary, None, limits);
+    // If lo and hi are sound, the fresh bounds, of width at most δ, confirm them up to δ.
+    let delta = limits.epsilon + 1e-12;
+    let failure = (0..game.num_states())
+        .find(|&q| values.lo[q] > system.lo[q] + delta || values.hi[q] < adversary.hi[q] - delta);
+    Certificate {
+        system,
+        adversary,
+        holds: failure.is_none(),
+        failure: failure.map(|q| q as u32),
+    }
+}
