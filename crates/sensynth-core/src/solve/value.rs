@@ -248,14 +248,19 @@ fn system_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
                 Player::Random => g
                     .out(q)
                     .any(|(_, _, s)| (v[s as usize] - v[qi]).abs() > tol),
-                Player::Environment => g.out(q).any(|(_, _, s)| v[s as usize] > v[qi] + tol),
-                Player::System => false,
+                // An adversary state that could leave upwards is no target: it may stay.
+                Player::Environment | Player::System => false,
             };
-        if target {
+        if owner == Player::Environment && !target {
+            // Moves leaving upwards count as taken: the adversary would only lose by them.
+            count[qi] = g
+                .out(q)
+                .filter(|&(_, _, s)| v[s as usize] <= v[qi] + tol)
+                .count() as u32;
+        }
+        if target || (owner == Player::Environment && deg > 0 && count[qi] == 0) {
             rank[qi] = 0;
             queue.push_back(q);
-        } else if owner == Player::Environment {
-            count[qi] = deg as u32;
         }
     }
     while let Some(s) = queue.pop_front() {
@@ -267,7 +272,9 @@ fn system_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
             }
             let join = match game.owner(p) {
                 Player::Environment => {
-                    count[pi] -= 1;
+                    if v[s as usize] <= v[pi] + tol {
+                        count[pi] -= 1;
+                    }
                     count[pi] == 0
                 }
                 Player::Random => true,
@@ -310,6 +317,7 @@ fn adversary_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
     let n = game.num_states();
     let worst = |q: u32| g.out(q).map(|(_, _, s)| v[s as usize]).fold(1.0, f64::min);
     let opt = |q: u32, s: u32| v[s as usize] <= worst(q) + tol;
+    let down = |q: u32, s: u32| v[s as usize] < v[q as usize] - tol;
     // Good stops and exits for the adversary.
     let good: Vec<bool> = (0..n as u32)
         .map(|q| {
@@ -328,111 +336,139 @@ fn adversary_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
                 Player::Random => g
                     .out(q)
                     .any(|(_, _, s)| (v[s as usize] - v[qi]).abs() > tol),
-                Player::System => g.out(q).any(|(_, _, s)| v[s as usize] < v[qi] - tol),
+                // A system state that could leave downwards is no good stop (it may stay),
+                // unless it can only leave downwards.
+                Player::System => g.out(q).all(|(_, _, s)| v[s as usize] < v[qi] - tol),
                 Player::Environment => false,
             }
         })
         .collect();
-    // X: the greatest set of good states and states outside F (and Win₁, and won stops) that
-    // the adversary can keep the play in.
-    let mut in_x: Vec<bool> = (0..n as u32)
-        .map(|q| {
-            let qi = q as usize;
-            good[qi] || (!sol.is_winning(q) && g.degree(q) > 0 && !game.accepting.contains(qi))
-        })
+    // The co-Büchi fixed point μW. νX. (¬F ∧ Pre₂(X)) ∨ Pre₂(W), one level per round: X_k is
+    // the greatest set of decided states (good ones and those of earlier levels) and states
+    // outside F the adversary can keep the play in; the adversary's positive attractor to X_k
+    // is decided at level k. A state's key is (level, 0) when it is in X_k, (level, rank) when
+    // attracted: τ moves to a successor of smaller key.
+    let mut key: Vec<(u32, u32)> = (0..n)
+        .map(|q| if good[q] { (0, 0) } else { (INF, INF) })
         .collect();
+    let decided = |key: &[(u32, u32)], q: usize| key[q].0 != INF;
     let mut count = vec![0u32; n];
-    let mut removed = VecDeque::new();
-    for q in 0..n as u32 {
-        let qi = q as usize;
-        if !in_x[qi] || good[qi] {
-            continue;
-        }
-        let keep = match game.owner(q) {
-            Player::Environment => {
-                count[qi] = g
-                    .out(q)
-                    .filter(|&(_, _, s)| in_x[s as usize] && opt(q, s))
-                    .count() as u32;
-                count[qi] > 0
+    let mut level = 0u32;
+    loop {
+        level += 1;
+        let mut in_x: Vec<bool> = (0..n as u32)
+            .map(|q| {
+                let qi = q as usize;
+                decided(&key, qi)
+                    || (!sol.is_winning(q)
+                        && !game.is_doomed(q)
+                        && g.degree(q) > 0
+                        && !game.accepting.contains(qi))
+            })
+            .collect();
+        let mut removed = VecDeque::new();
+        for q in 0..n as u32 {
+            let qi = q as usize;
+            if !in_x[qi] || decided(&key, qi) {
+                continue;
             }
-            _ => g.out(q).all(|(_, _, s)| in_x[s as usize]),
-        };
-        if !keep {
-            removed.push_back(q);
-        }
-    }
-    for &q in &removed {
-        in_x[q as usize] = false;
-    }
-    while let Some(s) = removed.pop_front() {
-        game.rev.for_each_pred(s, |p| {
-            let pi = p as usize;
-            if !in_x[pi] || good[pi] {
-                return;
-            }
-            let drop = match game.owner(p) {
+            let keep = match game.owner(q) {
                 Player::Environment => {
-                    if opt(p, s) {
-                        count[pi] -= 1;
-                    }
-                    count[pi] == 0
+                    count[qi] = g
+                        .out(q)
+                        .filter(|&(_, _, s)| in_x[s as usize] && opt(q, s))
+                        .count() as u32;
+                    count[qi] > 0
                 }
-                _ => true,
+                // The system's moves leaving downwards count as staying: it would only
+                // lose by them.
+                _ => g.out(q).all(|(_, _, s)| in_x[s as usize] || down(q, s)),
             };
-            if drop {
-                in_x[pi] = false;
-                removed.push_back(p);
+            if !keep {
+                removed.push_back(q);
             }
-        });
-    }
-    // The adversary's positive attractor to X.
-    let mut rank = vec![INF; n];
-    let mut queue = VecDeque::new();
-    for q in 0..n as u32 {
-        let qi = q as usize;
-        if in_x[qi] {
-            rank[qi] = 0;
-            queue.push_back(q);
-        } else if game.owner(q) == Player::System {
-            count[qi] = g.degree(q) as u32;
         }
-    }
-    while let Some(s) = queue.pop_front() {
-        let r = rank[s as usize] + 1;
-        game.rev.for_each_pred(s, |p| {
-            let pi = p as usize;
-            if rank[pi] != INF || game.is_doomed(p) || sol.is_winning(p) {
-                return;
-            }
-            let join = match game.owner(p) {
-                Player::System => {
-                    count[pi] -= 1;
-                    count[pi] == 0
+        for &q in &removed {
+            in_x[q as usize] = false;
+        }
+        while let Some(s) = removed.pop_front() {
+            game.rev.for_each_pred(s, |p| {
+                let pi = p as usize;
+                if !in_x[pi] || decided(&key, pi) {
+                    return;
                 }
-                Player::Random => true,
-                Player::Environment => opt(p, s),
-            };
-            if join {
-                rank[pi] = r;
-                queue.push_back(p);
+                let drop = match game.owner(p) {
+                    Player::Environment => {
+                        if opt(p, s) {
+                            count[pi] -= 1;
+                        }
+                        count[pi] == 0
+                    }
+                    Player::System => !down(p, s),
+                    Player::Random => true,
+                };
+                if drop {
+                    in_x[pi] = false;
+                    removed.push_back(p);
+                }
+            });
+        }
+        // The adversary's positive attractor to X_k.
+        let mut rank = vec![INF; n];
+        let mut queue = VecDeque::new();
+        for q in 0..n as u32 {
+            let qi = q as usize;
+            if in_x[qi] {
+                rank[qi] = 0;
+                queue.push_back(q);
+            } else if game.owner(q) == Player::System {
+                count[qi] = g.out(q).filter(|&(_, _, s)| !down(q, s)).count() as u32;
             }
-        });
+        }
+        while let Some(s) = queue.pop_front() {
+            let r = rank[s as usize] + 1;
+            game.rev.for_each_pred(s, |p| {
+                let pi = p as usize;
+                if rank[pi] != INF || game.is_doomed(p) || sol.is_winning(p) {
+                    return;
+                }
+                let join = match game.owner(p) {
+                    Player::System => {
+                        if !down(p, s) {
+                            count[pi] -= 1;
+                        }
+                        count[pi] == 0
+                    }
+                    Player::Random => true,
+                    Player::Environment => opt(p, s),
+                };
+                if join {
+                    rank[pi] = r;
+                    queue.push_back(p);
+                }
+            });
+        }
+        let mut grew = false;
+        for q in 0..n {
+            if rank[q] != INF && !decided(&key, q) {
+                key[q] = (level, rank[q]);
+                grew = true;
+            }
+        }
+        if !grew {
+            break;
+        }
     }
     (0..n as u32)
         .map(|q| {
             if game.owner(q) != Player::Environment || g.degree(q) == 0 {
                 return None;
             }
-            let qi = q as usize;
-            let mut moves = g.out(q).filter(|&(_, _, s)| opt(q, s));
-            if in_x[qi] && !good[qi] {
-                return moves.find(|&(_, _, s)| in_x[s as usize]).map(|(_, a, _)| a);
-            }
-            moves
+            g.out(q)
+                .filter(|&(_, _, s)| opt(q, s))
                 .min_by(|x, y| {
-                    let (rx, ry) = (rank[x.2 as usize], rank[y.2 as usize]);
-                    rx.cmp(&ry)
+                    key[x.2 as usize]
+                        .cmp(&key[y.2 as usize])
                         .then(v[x.2 as usize].total_cmp(&v[y.2 as usize]))
                         .then(x.0.cmp(&y.0))
                 })
