@@ -17,9 +17,18 @@ Model:
 - **Actions**: the robot moves to one of the 8 neighbouring cells (``N, NE, E, SE, S, SW, W,
   NW``) if it stays on the grid and off obstacles; each Wumpus moves ``N/S/E/W`` (optionally
   ``stay``) inside its own region. A joint Wumpus move is named ``N|E`` (one part a Wumpus).
+- **Slippery moves** (``slip`` p > 0): the robot's move leads to a *slip* state of nature
+  (:attr:`Player.RANDOM`, the robot and the Wumpuses still where they were) that puts the
+  robot in the move's cell with probability 1 − p and, with probability p, in one of the
+  other cells its other enabled moves reach from where it stood, uniformly (all the mass on
+  the move's cell when there is no other). Nature's moves there are named ``robot:D``, D the
+  direction from the robot's cell to where it ends; then the Wumpuses' turn follows as
+  without slip. With ``slip = 0`` (the default) there are no slip states and the arena is
+  the one of before, array for array.
 - **Propositions**: one per named region (the robot is in it) and ``crash`` (the robot shares
   a cell with a Wumpus).
-- **Observation**: the robot's own cell and the turn, never a Wumpus.
+- **Observation**: the robot's own cell and the turn, never a Wumpus. A slip state is
+  observed as (slip turn, the cell the robot moved from): its own classes, one owner.
 - **Sensors**: ``smell_x_y`` holds iff some Wumpus is within Chebyshev distance 1 of
   ``(x, y)``; enabled everywhere, or only where ``(x, y)`` is within ``radius`` of the robot
   (local sensing).
@@ -27,7 +36,9 @@ Model:
 
 The arena's state id is ``turn * R * K + r * K + w`` where ``r`` indexes the R free cells and
 ``w`` the K joint Wumpus configurations (mixed radix over each Wumpus's region cells); there
-are 2 turns, 3 with adversarial and random Wumpuses mixed.
+are T = 2 turns, 3 with adversarial and random Wumpuses mixed. With slip, the slip states
+follow: ``T * R * K + e * K + w``, ``e`` indexing the E enabled robot moves (free cell,
+move) in that order (:attr:`Gridworld.robot_moves`).
 
 Validation has one owner, :func:`find_problem`: the constructor raises what it finds, and the
 scenario loader calls it first to name the file's key. Sizes are checked from the declared
@@ -40,7 +51,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from typing import Any
 
@@ -76,6 +87,9 @@ ADVERSARIAL, RANDOM = "adversarial", "random"
 MOVE_KINDS: tuple[str, ...] = (ADVERSARIAL, RANDOM)
 #: The part of a joint move's name for a Wumpus that does not move in that turn (a mix).
 STILL = "-"
+#: Prefix of nature's moves at a slip state: ``robot:NE`` puts the robot north-east of the
+#: cell it moved from.
+SLIP_PREFIX = "robot:"
 
 
 def format_bytes(n: int | float) -> str:
@@ -117,14 +131,17 @@ def size_problem(
     region_sizes: Sequence[int],
     can_stay: bool = False,
     turns: int = 2,
+    slip_moves: int = 0,
 ) -> Problem | None:
     """The first size over a budget, from declared sizes alone (nothing is enumerated).
 
     Checks, in order: grid cells ``W·H`` against :data:`MAX_GRID_CELLS`, the Wumpus count
-    against :data:`MAX_WUMPUSES`, and the arena states ``turns·R·K`` against
-    :data:`MAX_STATES`, with ``R = W·H - num_obstacles`` and ``K`` the product of
-    ``region_sizes`` (``turns`` is 2, or 3 with adversarial and random Wumpuses mixed).
-    Callers that only know bounds pass lower bounds, so that nothing valid is rejected.
+    against :data:`MAX_WUMPUSES`, and the arena states ``turns·R·K + E·K`` against
+    :data:`MAX_STATES`, with ``R = W·H - num_obstacles``, ``K`` the product of
+    ``region_sizes`` (``turns`` is 2, or 3 with adversarial and random Wumpuses mixed) and
+    ``E = slip_moves`` the enabled robot moves, one slip state each per configuration (0
+    without slip). Callers that only know bounds pass lower bounds, so that nothing valid is
+    rejected.
     """
     cells = width * height
     if cells > MAX_GRID_CELLS:
@@ -145,14 +162,15 @@ def size_problem(
         )
     configs = math.prod(max(n, 0) for n in region_sizes)
     free = max(cells - num_obstacles, 0)
-    states = turns * free * configs
+    states = (turns * free + slip_moves) * configs
     if states > MAX_STATES:
         per = " × ".join(f"{n:,}" for n in region_sizes)
+        slips = f" + {slip_moves:,} robot moves × {configs:,} (slip states)" if slip_moves else ""
         return Problem(
             ("wumpuses",),
             f"the arena would have {turns} turns × {free:,} free cells × {configs:,} Wumpus "
-            f"configurations ({per} cells) = {states:,} states, over the {MAX_STATES:,} that "
-            "32-bit state ids allow",
+            f"configurations ({per} cells){slips} = {states:,} states, over the "
+            f"{MAX_STATES:,} that 32-bit state ids allow",
             is_budget=True,
         )
     return None
@@ -176,6 +194,7 @@ def find_problem(
     sensor_cells: Sequence[Cell] | None,
     sensing_radius: int | None,
     wumpus_can_stay: bool,
+    slip: float = 0.0,
 ) -> Problem | None:
     """The first thing wrong with a gridworld of these fields, or None.
 
@@ -257,6 +276,13 @@ def find_problem(
             seen.add(cell)
     if sensing_radius is not None and sensing_radius < 0:
         return Problem(("sensing_radius",), f"sensing radius {sensing_radius} is negative")
+    if isinstance(slip, bool) or not isinstance(slip, (int, float)) or not 0 <= slip < 1:
+        # NaN fails the comparison too.
+        return Problem(
+            ("slip",),
+            f"slip {slip!r} is not a probability in [0, 1) (the chance that a move ends in "
+            "another neighbouring cell)",
+        )
     return size_problem(
         width=width,
         height=height,
@@ -264,7 +290,26 @@ def find_problem(
         region_sizes=[len(set(w.region)) for w in wumpuses],
         can_stay=wumpus_can_stay,
         turns=turns_of([w.moves for w in wumpuses]),
+        slip_moves=count_robot_moves(width, height, obst) if slip > 0 else 0,
     )
+
+
+def count_robot_moves(width: int, height: int, obstacles: set[Cell] | Sequence[Cell]) -> int:
+    """E: the enabled robot moves, pairs (free cell, move) whose target is a free grid cell.
+
+    Vectorised over the grid (one shifted comparison per move), so it costs O(8·W·H) and no
+    Python loop per cell; :func:`find_problem` calls it for the slip states' budget.
+    """
+    free = np.ones((width, height), dtype=bool)
+    for x, y in obstacles:
+        free[x, y] = False
+    total = 0
+    for dx, dy in ROBOT_MOVES.values():
+        # Cells (x, y) with (x + dx, y + dy) inside the grid: a window of each array.
+        src = free[max(0, -dx) : width - max(0, dx), max(0, -dy) : height - max(0, dy)]
+        dst = free[max(0, dx) : width - max(0, -dx), max(0, dy) : height - max(0, -dy)]
+        total += int(np.count_nonzero(src & dst))
+    return total
 
 
 def turns_of(moves: Sequence[str]) -> int:
@@ -303,6 +348,8 @@ class Gridworld:
     sensor_cells: tuple[Cell, ...] | None = None
     sensing_radius: int | None = None
     wumpus_can_stay: bool = False
+    #: Probability p that a robot move ends in another neighbouring free cell (0 ≤ p < 1).
+    slip: float = 0.0
 
     def __post_init__(self) -> None:
         problem = find_problem(
@@ -315,9 +362,17 @@ class Gridworld:
             sensor_cells=self.sensor_cells,
             sensing_radius=self.sensing_radius,
             wumpus_can_stay=self.wumpus_can_stay,
+            slip=self.slip,
         )
         if problem is not None:
             raise problem.error("gridworld")
+
+    def __repr__(self) -> str:
+        # Without slip the repr is the dataclass's of before (the scenario fingerprints).
+        parts = [f"{f.name}={getattr(self, f.name)!r}" for f in fields(self) if f.name != "slip"]
+        if self.slip:
+            parts.append(f"slip={self.slip!r}")
+        return f"{type(self).__qualname__}({', '.join(parts)})"
 
     # -- indexing -------------------------------------------------------------------------
 
@@ -384,18 +439,71 @@ class Gridworld:
 
     @property
     def has_random(self) -> bool:
-        """Does some Wumpus move at random (the arena then has random states)?"""
-        return any(w.moves == RANDOM for w in self.wumpuses)
+        """Does the arena have random states (a Wumpus moving at random, or slip)?"""
+        return self.slip > 0 or any(w.moves == RANDOM for w in self.wumpuses)
 
     @property
     def turns(self) -> int:
-        """Turns of the arena: 2 (robot, Wumpuses), or 3 for a mix (robot, adversarial, random)."""
+        """Turns of the arena: 2 (robot, Wumpuses), or 3 for a mix (robot, adversarial, random).
+
+        The slip states, if any, are not counted: they follow the turns' states
+        (:attr:`slip_turn`).
+        """
         return turns_of([w.moves for w in self.wumpuses])
 
     @property
+    def slip_turn(self) -> int:
+        """The turn :meth:`decode` gives a slip state: :attr:`turns`, after the others."""
+        return self.turns
+
+    @cached_property
+    def robot_targets(self) -> np.ndarray:
+        """(R, 8): the free-cell index each robot move (``ROBOT_MOVES`` order) reaches.
+
+        -1 where the move leaves the grid or hits an obstacle (the move is not enabled).
+        """
+        fc = self.free_cells
+        tx = fc[:, 0:1] + np.array([d[0] for d in ROBOT_MOVES.values()])[None, :]
+        ty = fc[:, 1:2] + np.array([d[1] for d in ROBOT_MOVES.values()])[None, :]
+        inside = (tx >= 0) & (tx < self.width) & (ty >= 0) & (ty < self.height)
+        tgt = np.full(tx.shape, -1, dtype=np.int64)
+        tgt[inside] = self._cell_index[tx[inside], ty[inside]]
+        return tgt
+
+    @cached_property
+    def robot_moves(self) -> tuple[np.ndarray, np.ndarray]:
+        """(free-cell index, move index) of the E enabled robot moves, in that order.
+
+        Slip state ``e`` (of each configuration) is the ``e``-th of them: the robot has
+        chosen that move from that cell.
+        """
+        r, a = np.nonzero(self.robot_targets >= 0)
+        return r.astype(np.int64), a.astype(np.int64)
+
+    @property
+    def num_slip_states(self) -> int:
+        """E·K slip states with slip, else 0."""
+        return len(self.robot_moves[0]) * self.num_configs if self.slip > 0 else 0
+
+    @property
     def num_states(self) -> int:
-        """Number of arena states, turns·R·K (2·R·K unless the Wumpuses' moves are mixed)."""
-        return self.turns * self.num_free * self.num_configs
+        """Number of arena states, turns·R·K plus the E·K slip states (none without slip)."""
+        return self.turns * self.num_free * self.num_configs + self.num_slip_states
+
+    def slip_distribution(self) -> np.ndarray:
+        """(E, 8): where a slip state puts the robot, per move direction from its cell.
+
+        Row ``e`` is the distribution over the directions of ``ROBOT_MOVES`` (0 where the
+        direction's move is not enabled at the cell): 1 − p on the chosen move and p spread
+        evenly over the cell's other enabled moves, or 1 on the chosen move if it has none.
+        """
+        r, a = self.robot_moves
+        enabled = self.robot_targets[r] >= 0  # (E, 8)
+        others = enabled.sum(axis=1) - 1
+        share = np.where(others > 0, self.slip / np.maximum(others, 1), 0.0)
+        dist = np.where(enabled, share[:, None], 0.0)
+        dist[np.arange(len(a)), a] = np.where(others > 0, 1.0 - self.slip, 1.0)
+        return dist
 
     def state_id(self, turn: int, robot: Cell, wumpus: Sequence[Cell]) -> int:
         """Arena state id of (turn 0 robot / 1 Wumpus, robot cell, Wumpus cells)."""
@@ -411,12 +519,24 @@ class Gridworld:
         return (turn * self.num_free + r) * self.num_configs + w
 
     def decode(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(turn, robot cell (n, 2), Wumpus cells (n, k, 2)) of arena state ids."""
+        """(turn, robot cell (n, 2), Wumpus cells (n, k, 2)) of arena state ids.
+
+        A slip state decodes to :attr:`slip_turn` and the cell the robot moved from (it has
+        not arrived anywhere yet).
+        """
         s = np.asarray(states, dtype=np.int64)
         k_ = self.num_configs
         w = s % k_
         r = (s // k_) % self.num_free
         turn = s // (k_ * self.num_free)
+        if self.slip > 0:
+            base = self.turns * self.num_free
+            slipping = s // k_ >= base
+            if slipping.any():
+                e = s[slipping] // k_ - base
+                r = r.copy()
+                r[slipping] = self.robot_moves[0][e]
+                turn = np.where(slipping, self.slip_turn, turn)
         return turn, self.free_cells[r], self.config_cells[w]
 
     @property
@@ -441,7 +561,13 @@ class Gridworld:
 
         One part per Wumpus (``N|E``); for a mix, the adversarial turn's moves first, then
         the random turn's, with :data:`STILL` for the Wumpuses that do not move in the turn.
+        With slip, nature's moves at the slip states follow: ``robot:N`` … ``robot:NW``
+        (:data:`SLIP_PREFIX`).
         """
+        slips = [SLIP_PREFIX + d for d in ROBOT_MOVES] if self.slip > 0 else []
+        return self._wumpus_action_names() + slips
+
+    def _wumpus_action_names(self) -> list[str]:
         moves = list(WUMPUS_MOVES) + (["stay"] if self.wumpus_can_stay else [])
         k = len(self.wumpuses)
         if self.moves != "mixed":
@@ -497,12 +623,16 @@ class Gridworld:
         """
         R, K, k = self.num_free, self.num_configs, len(self.wumpuses)
         nm = len(WUMPUS_MOVES) + (1 if self.wumpus_can_stay else 0)
-        if self.moves == "mixed":
-            # Explicit edge arrays (numpy, then the core's): about 64 bytes per edge.
+        if self.moves == "mixed" or self.slip > 0:
+            # Explicit edge arrays (numpy, then the core's): about 64 bytes per edge. A slip
+            # state has at most 8 moves, and there are at most 8 per robot state.
             adv, rnd = self._movers()
-            per_rk = len(ROBOT_MOVES) + nm ** len(adv) + nm ** len(rnd)
-            arena = 3 * R * K * (30 + len(self.regions) + 1) + 64 * R * K * per_rk
-            step = 9 * K * (nm ** len(adv) + nm ** len(rnd))
+            wumpus = nm ** len(adv) + nm ** len(rnd) if self.moves == "mixed" else nm**k
+            slip_states = 8 * R * K if self.slip > 0 else 0
+            n = self.turns * R * K + slip_states
+            edges = R * K * (len(ROBOT_MOVES) + wumpus) + 8 * slip_states
+            arena = n * (30 + len(self.regions) + 1) + 64 * edges
+            step = 9 * K * wumpus
         else:
             moves = len(ROBOT_MOVES) + nm**k
             n = 2 * R * K
@@ -534,11 +664,7 @@ class Gridworld:
         n = T * R * K
         u32 = np.uint32
         # Robot moves: (R, 8) target free-cell index or -1; Wumpus moves: (K, A_env).
-        tx = fc[:, 0:1] + np.array([d[0] for d in ROBOT_MOVES.values()])[None, :]
-        ty = fc[:, 1:2] + np.array([d[1] for d in ROBOT_MOVES.values()])[None, :]
-        inside = (tx >= 0) & (tx < self.width) & (ty >= 0) & (ty < self.height)
-        tgt = np.full(tx.shape, -1, dtype=np.int64)
-        tgt[inside] = self._cell_index[tx[inside], ty[inside]]
+        tgt = self.robot_targets
         # Per (robot cell, configuration) facts, then tiled over the turns.
         props = sorted(self.regions) + ["crash"]
         labels = np.zeros((T, R, K, len(props)), dtype=bool)
@@ -562,6 +688,18 @@ class Gridworld:
         w_of = np.empty(n, dtype=u32)
         w_of.reshape(T * R, K)[:] = np.arange(K, dtype=u32)[None, :]
         labels2 = labels.reshape(n, len(props))
+        if self.slip > 0:
+            # Slip states: the robot still on the cell it moved from (its labels there, the
+            # crash included), observed as (slip turn, that cell).
+            origin = self.robot_moves[0]
+            num_e = len(origin)
+            slip_r = np.repeat(origin, K).astype(u32)
+            slip_w = np.tile(np.arange(K, dtype=u32), num_e)
+            obs = np.concatenate([obs, (T * R + slip_r).astype(u32)])
+            r_of = np.concatenate([r_of, slip_r])
+            w_of = np.concatenate([w_of, slip_w])
+            at = np.repeat(origin * K, K) + np.tile(np.arange(K, dtype=np.int64), num_e)
+            labels2 = np.concatenate([labels2, labels[0].reshape(R * K, -1)[at]])
         sensors = self.sensor_bank(r_of, w_of)
         common: dict[str, Any] = {
             "sys_actions": list(ROBOT_MOVES),
@@ -572,44 +710,82 @@ class Gridworld:
             "obs": obs,
             "sensors": sensors,
         }
-        if self.moves != "mixed":
+        if self.moves != "mixed" and self.slip == 0:
             return Arena.from_components(
                 sys_next=tgt,
                 env_next=self._wumpus_step(),
                 env_random=self.moves == RANDOM,
                 **common,
             )
-        owner, src, action, dst = self._mixed_edges(tgt)
-        return Arena.from_arrays(owner=owner, src=src, action=action, dst=dst, **common)
+        owner, src, action, dst, prob = self._explicit_edges(tgt)
+        return Arena.from_arrays(owner=owner, src=src, action=action, dst=dst, prob=prob, **common)
 
-    def _mixed_edges(self, tgt: np.ndarray) -> tuple[np.ndarray, ...]:
-        """(owner, src, action, dst) of the three-turn arena of a mix (numpy, no loop per state).
+    def _explicit_edges(self, tgt: np.ndarray) -> tuple[Any, ...]:
+        """(owner, src, action, dst, prob) of a mix's or a slippery arena (numpy, no loop).
 
-        Turn 0 (system) ``(r, w)`` → turn 1 ``(r', w)`` by a robot move; turn 1 (environment)
-        → turn 2 ``(r, w')`` by a joint move of the adversarial Wumpuses; turn 2 (random) →
-        turn 0 ``(r, w'')`` by a joint move of the random ones, uniformly. Edges come in
-        state order, each state's in action order.
+        ``prob`` is None without slip (every random state is then uniform).
+
+        Turn 0 (system) ``(r, w)`` → turn 1 ``(r', w)`` by a robot move, or with slip → the
+        slip state ``(e, w)`` of the move; a slip state → turn 1 ``(r'', w)`` by nature's
+        ``robot:D`` moves, with the probabilities of :meth:`slip_distribution`. Then, for a
+        mix, turn 1 (environment) → turn 2 ``(r, w')`` by a joint move of the adversarial
+        Wumpuses and turn 2 (random) → turn 0 ``(r, w'')`` by one of the random ones,
+        uniformly; otherwise turn 1 (the environment's, or random) → turn 0 by a joint move
+        of all. Edges come in state order, each state's in action order.
         """
-        R, K = self.num_free, self.num_configs
-        adv, rnd = self._movers()
+        R, K, T = self.num_free, self.num_configs, self.turns
         r = np.arange(R, dtype=np.int64)[:, None, None]
         w = np.arange(K, dtype=np.int64)[None, :, None]
-        src, act, dst = [], [], []
+        src, act, dst, prob = [], [], [], []
 
-        def block(turn: int, next_r: np.ndarray, next_w: np.ndarray, a0: int) -> None:
-            # next_r, next_w broadcast to (R, K, moves); -1 where the move is not enabled.
-            ok = (next_r >= 0) & (next_w >= 0)
-            to = (turn + 1) % 3
-            src.append(np.broadcast_to((turn * R + r) * K + w, ok.shape)[ok])
+        def block(
+            here: np.ndarray, there: np.ndarray, a0: int, p: np.ndarray | None = None
+        ) -> None:
+            # State ids broadcast to (rows, K, moves); there < 0 where a move is not enabled.
+            ok = there >= 0
+            src.append(np.broadcast_to(here, ok.shape)[ok])
             act.append(np.broadcast_to(a0 + np.arange(ok.shape[2]), ok.shape)[ok])
-            dst.append(np.broadcast_to((to * R + next_r) * K + next_w, ok.shape)[ok])
+            dst.append(np.broadcast_to(there, ok.shape)[ok])
+            prob.append(
+                np.full(int(ok.sum()), np.nan) if p is None else np.broadcast_to(p, ok.shape)[ok]
+            )
 
-        block(0, tgt[:, None, :], w, 0)  # the robot moves, the configuration stays
-        adv_step = self._wumpus_step(adv)[None, :, :]
-        block(1, r, adv_step, 0)  # the adversarial Wumpuses move, the robot stays
-        block(2, r, self._wumpus_step(rnd)[None, :, :], adv_step.shape[2])  # the random ones
-        owner = np.repeat(np.array([1, 2, 3], dtype=np.uint8), R * K)
-        return owner, np.concatenate(src), np.concatenate(act), np.concatenate(dst)
+        def ids(turn: int, next_r: np.ndarray, next_w: np.ndarray) -> np.ndarray:
+            return np.where((next_r >= 0) & (next_w >= 0), (turn * R + next_r) * K + next_w, -1)
+
+        slip_base = T * R * K
+        if self.slip > 0:
+            # The robot's move leads to its slip state: e = the move's index among the enabled.
+            e_of = np.full(tgt.shape, -1, dtype=np.int64)
+            e_of[tgt >= 0] = np.arange(int((tgt >= 0).sum()))
+            block(
+                (0 * R + r) * K + w,
+                np.where(e_of[:, None, :] >= 0, slip_base + e_of[:, None, :] * K + w, -1),
+                0,
+            )
+        else:
+            block((0 * R + r) * K + w, ids(1, tgt[:, None, :], w), 0)  # the configuration stays
+        if self.moves == "mixed":
+            adv, rnd = self._movers()
+            adv_step = self._wumpus_step(adv)[None, :, :]
+            block((1 * R + r) * K + w, ids(2, r, adv_step), 0)  # the adversarial Wumpuses
+            rnd_step = self._wumpus_step(rnd)[None, :, :]
+            block((2 * R + r) * K + w, ids(0, r, rnd_step), adv_step.shape[2])  # the random
+            owners = [1, 2, 3]
+        else:
+            block((1 * R + r) * K + w, ids(0, r, self._wumpus_step()[None, :, :]), 0)
+            owners = [1, 3 if self.moves == RANDOM else 2]
+        owner = np.repeat(np.array(owners, dtype=np.uint8), R * K)
+        if self.slip > 0:
+            origin = self.robot_moves[0]
+            e = np.arange(len(origin), dtype=np.int64)[:, None, None]
+            ends = tgt[origin][:, None, :]  # (E, 1, 8): where each direction puts the robot
+            dist = self.slip_distribution()[:, None, :]
+            a0 = len(self._wumpus_action_names())
+            block(slip_base + e * K + w, ids(1, ends, w), a0, dist)
+            owner = np.concatenate([owner, np.full(len(origin) * K, 3, dtype=np.uint8)])
+        edges = (owner, np.concatenate(src), np.concatenate(act), np.concatenate(dst))
+        return (*edges, np.concatenate(prob) if self.slip > 0 else None)
 
     def initial_states(self) -> np.ndarray:
         """Arena ids of the initial states: robot at its start, each Wumpus anywhere allowed."""

@@ -2,7 +2,8 @@
 
 A scenario file has the tables ``[grid]`` (``width``, ``height``, ``obstacles``, or a ``map``
 file with an optional ``cell`` merge factor, see :mod:`.maps`), ``[robot]``
-(``start``), ``[regions]`` (name = cells), ``[[wumpus]]`` (``region``, ``start`` = cells or
+(``start``, ``slip``: the probability that a move ends in another neighbouring cell),
+``[regions]`` (name = cells), ``[[wumpus]]`` (``region``, ``start`` = cells or
 ``"unknown"``, ``can_stay``, ``moves`` = ``"adversarial"`` or ``"random"``), ``[sensors]``
 (``cells`` = ``"all"`` or cells, ``radius``, and the error model: ``false_positive``,
 ``false_negative``, ``delay``, with per-sensor ``[sensors.overrides]``
@@ -211,9 +212,27 @@ class _GridDoc(BaseModel):
     cell: Annotated[StrictInt, Field(ge=1, le=1024)] | None = None
 
 
+def _rate(v: Any) -> float | int:
+    # One check (type, then range) so that a wrong type is one error, not one per number type.
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise PydanticCustomError(
+            "rate", "expected a number in [0, 1), got {got}", {"got": TOML.got(v)}
+        )
+    if not v >= 0:  # NaN too
+        raise PydanticCustomError("rate", "must be >= 0, got {v}", {"v": TOML.show(v)})
+    if not v < 1:
+        raise PydanticCustomError("rate", "must be < 1, got {v}", {"v": TOML.show(v)})
+    return v
+
+
+#: A probability in [0, 1): an error rate, a risk, the robot's slip.
+Rate = Annotated[float | int, PlainValidator(_rate)]
+
+
 class _RobotDoc(BaseModel):
     model_config = _FORBID
     start: Annotated[Cell, PlainValidator(_cell)]
+    slip: Rate = 0.0
 
 
 class _WumpusDoc(BaseModel):
@@ -224,7 +243,6 @@ class _WumpusDoc(BaseModel):
     moves: Moves = "adversarial"
 
 
-Rate = Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)]
 #: A likelihood table keyed by a sensor's truth: (row if φ fails, row if φ holds).
 TruthRows = tuple[tuple[float, ...], tuple[float, ...]]
 Delay = Annotated[StrictInt, Field(ge=0, le=MAX_DELAY)]
@@ -731,6 +749,7 @@ def _doc_key(field: tuple[str | int, ...]) -> Key:
         "height": ("grid", "height"),
         "obstacles": ("grid", "obstacles"),
         "robot_start": ("robot", "start"),
+        "slip": ("robot", "slip"),
         "sensor_cells": ("sensors", "cells"),
         "sensing_radius": ("sensors", "radius"),
         "wumpus_can_stay": ("wumpus", 0, "can_stay"),
@@ -798,6 +817,7 @@ def _build(doc: _ScenarioDoc, where: _Where) -> Gridworld:
         sensor_cells=None if isinstance(doc.sensors.cells, str) else _enumerate(doc.sensors.cells),
         sensing_radius=doc.sensors.radius,
         wumpus_can_stay=stays.pop(),
+        slip=float(doc.robot.slip),
     )
     problem: Problem | None = find_problem(**fields)
     if problem is not None:
@@ -806,6 +826,11 @@ def _build(doc: _ScenarioDoc, where: _Where) -> Gridworld:
             key = ("grid", "map")
         raise where.error(BudgetError if problem.is_budget else ModelError, key, problem.message)
     return Gridworld(**fields)
+
+
+def _world_fields(w: Gridworld) -> dict[str, Any]:
+    """The fields of a gridworld, by name (what :func:`find_problem` takes)."""
+    return {f: getattr(w, f) for f in Gridworld.__dataclass_fields__}
 
 
 def _toml_rows(rows: TruthRows) -> str:
@@ -996,7 +1021,10 @@ class Scenario:
         out = [f"name = {_toml_str(self.name)}", "", "[grid]"]
         out += [f"width = {w.width}", f"height = {w.height}"]
         out += [f"obstacles = {_toml_cells(w.obstacles)}", "", "[robot]"]
-        out += [f"start = [{w.robot_start[0]}, {w.robot_start[1]}]", "", "[regions]"]
+        out.append(f"start = [{w.robot_start[0]}, {w.robot_start[1]}]")
+        if w.slip:
+            out.append(f"slip = {w.slip!r}")
+        out += ["", "[regions]"]
         out += [f"{name} = {_toml_cells(cells)}" for name, cells in w.regions.items()]
         for wu in w.wumpuses:
             start = '"unknown"' if wu.start is None else _toml_cells(wu.start)
@@ -1142,9 +1170,27 @@ class Scenario:
         world = replace(w, wumpuses=tuple(replace(x, moves=moves) for x in w.wumpuses))
         return replace(self, world=world)
 
+    def with_slip(self, slip: float | None) -> Scenario:
+        """A copy whose robot slips with probability ``slip`` (``[robot] slip``).
+
+        None keeps the scenario's own ``slip``.
+
+        Raises:
+            ModelError: ``slip`` is not a number in [0, 1) (NaN and booleans are not).
+            BudgetError: The slip states would take the arena over the state budget.
+        """
+        if slip is None:
+            return self
+        problem = find_problem(**{**_world_fields(self.world), "slip": slip})
+        if problem is not None:
+            raise problem.error(f"with_slip({slip!r})")
+        return replace(self, world=replace(self.world, slip=float(slip)))
+
     @property
     def semantics(self) -> str:
-        """The question its solution answers: almost-sure with a random Wumpus, else sure.
+        """The question its solution answers: almost-sure with random states, else sure.
+
+        Random states come from a Wumpus moving at random or from ``slip`` > 0.
 
         ``"almost-sure"`` or ``"sure"``, as :attr:`sensynth.Solution.semantics` of its game.
         """
