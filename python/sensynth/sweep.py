@@ -14,10 +14,11 @@ A sweep file (TOML) names a base model, a job and the axes::
 The sweep's points are the product of the axes, in file order (the last axis varies fastest).
 An axis key is a job option (:data:`JOB_OPTIONS`), a key of the ``default`` table (``size``,
 ``region``, ``wumpuses``; only with a default base), ``wumpus_moves`` (how every Wumpus moves,
-``"adversarial"`` or ``"random"``: ``wumpus.moves``) or a dotted key of the scenario schema
-(``sensors.radius``, ``grid.width``; ``wumpus.can_stay`` sets it in every ``[[wumpus]]``).
-Every row that ran has a ``semantics`` column: ``"sure"``, or ``"almost-sure"`` where a
-Wumpus moves at random (Win₁ is then the almost-sure region).
+``"adversarial"`` or ``"random"``: ``wumpus.moves``), ``slip`` (the robot's slip probability:
+``robot.slip``) or a dotted key of the scenario schema (``sensors.radius``, ``grid.width``;
+``wumpus.can_stay`` sets it in every ``[[wumpus]]``). Every row that ran has a ``semantics``
+column: ``"sure"``, or ``"almost-sure"`` where a Wumpus moves at random or the robot slips
+(Win₁ is then the almost-sure region), and a ``slip`` column.
 
 The schema of the sweep file is declared with pydantic and reported like the scenario
 reader's (:mod:`sensynth.schema`): one line, ``file:line: key.path: what is wrong``. Values are
@@ -86,8 +87,12 @@ JOB_OPTIONS: dict[str, tuple[str, ...]] = {
 }
 #: Keys of the ``default`` table (also usable as axes with a default base).
 DEFAULT_KEYS = ("size", "region", "wumpuses")
-#: Axes that name a scenario key by another name: ``wumpus_moves`` sets every Wumpus's moves.
-SCENARIO_ALIASES: dict[str, tuple[str, ...]] = {"wumpus_moves": ("wumpus", "moves")}
+#: Axes that name a scenario key by another name: ``wumpus_moves`` sets every Wumpus's moves,
+#: ``slip`` the robot's slip probability (``robot.slip``).
+SCENARIO_ALIASES: dict[str, tuple[str, ...]] = {
+    "wumpus_moves": ("wumpus", "moves"),
+    "slip": ("robot", "slip"),
+}
 #: Columns that measure time: they differ between runs of the same sweep.
 TIMING_COLUMNS = ("build_s", "solve_s", "mean_decision_us", "p99_decision_us", "point_s")
 #: Columns every row starts with (then the axes, then the job's figures).
@@ -426,7 +431,8 @@ def _job(job: str, g: _Game, opts: Mapping[str, Any], seed: int) -> dict[str, An
         sc = g.scenario.with_options(seed=seed, **run_opts)
         r = experiment.run(sc, game=g.game, solution=g.solution)
         return r.figures() | {"build_s": g.build_s, "solve_s": g.solve_s}
-    head = {"semantics": g.solution.semantics, "wumpus_moves": g.scenario.world.moves}
+    world = g.scenario.world
+    head = {"semantics": g.solution.semantics, "wumpus_moves": world.moves, "slip": world.slip}
     if not g.solution.initial_winning:
         return {"initial_winning": False} | head | {"losing_initial": _losing_initial(g)}
     max_conf = _int_option(opts, "max_configurations", 5_000_000, 1)

@@ -6,7 +6,12 @@ cell and the turn, its actions are the 8 moves then one ``smell_x_y`` per sensed
 Wumpus moves inside ``step`` (uniformly, or greedily towards the robot with
 ``env_policy="adversarial"``, the gridworld's adversarial heuristic). A random Wumpus
 (``[[wumpus]] moves = "random"``, or ``wumpus_moves="random"``) moves uniformly whatever the
-policy, drawn from the seeded generator, and the shield keeps the almost-sure region.
+policy, drawn from the seeded generator, and the shield keeps the almost-sure region. A
+slippery robot (``[robot] slip = p``, or ``slip=p``) ends its move in another cell next to
+the aimed one with probability p, drawn inside ``step`` like the Wumpus's random moves; the
+step's
+``info["observations"]`` then holds the slip state's observation before the one of the cell
+the robot ended in.
 ``render_mode="ansi"`` draws the grid as text, ``"rgb_array"`` as an image (numpy only: the
 matplotlib frames of :mod:`sensynth.gridworld.render` draw recorded runs and cost tens of
 milliseconds a frame).
@@ -45,6 +50,8 @@ class WumpusEnv(GameEnv):
             (it drives the adversarial Wumpuses only).
         wumpus_moves: ``"adversarial"`` or ``"random"`` for every Wumpus; default: each
             Wumpus's ``moves`` in the scenario.
+        slip: The robot's slip probability, in [0, 1); default: the scenario's
+            ``[robot] slip``.
         max_steps: Steps before the episode is truncated.
         reward_fn: As in :class:`GameEnv`.
         render_mode: None, ``"ansi"`` or ``"rgb_array"``.
@@ -58,6 +65,7 @@ class WumpusEnv(GameEnv):
         mode: str | None = None,
         env_policy: str | None = None,
         wumpus_moves: str | None = None,
+        slip: float | None = None,
         max_steps: int = 1000,
         reward_fn: RewardFn | None = None,
         render_mode: str | None = None,
@@ -75,7 +83,7 @@ class WumpusEnv(GameEnv):
                 f"WumpusEnv(): scenario: expected a TOML path or a Scenario, got "
                 f"{type(scenario).__name__}"
             )
-        sc = sc.with_wumpus_moves(wumpus_moves)
+        sc = sc.with_wumpus_moves(wumpus_moves).with_slip(slip)
         mode = sc.mode if mode is None else mode  # the planner checks it
         policy = sc.env if env_policy is None else env_policy
         if policy not in ENVS:

@@ -19,12 +19,13 @@ Model:
   ``stay``) inside its own region. A joint Wumpus move is named ``N|E`` (one part a Wumpus).
 - **Slippery moves** (``slip`` p > 0): the robot's move leads to a *slip* state of nature
   (:attr:`Player.RANDOM`, the robot and the Wumpuses still where they were) that puts the
-  robot in the move's cell with probability 1 − p and, with probability p, in one of the
-  other cells its other enabled moves reach from where it stood, uniformly (all the mass on
-  the move's cell when there is no other). Nature's moves there are named ``robot:D``, D the
-  direction from the robot's cell to where it ends; then the Wumpuses' turn follows as
-  without slip. With ``slip = 0`` (the default) there are no slip states and the arena is
-  the one of before, array for array.
+  robot in the aimed cell with probability 1 − p and, with probability p, uniformly in one
+  of the *slip cells*: the cells of the robot's other enabled moves that are next to the
+  aimed cell (for ``N``: ``NW, NE, W, E``; for ``NE``: ``N, E``; never backwards), all the
+  mass on the aimed cell when there is none (:meth:`Gridworld.slip_distribution`).
+  Nature's moves there are named ``robot:D``, D the direction from the robot's cell to
+  where it ends; then the Wumpuses' turn follows as without slip. With ``slip = 0`` (the
+  default) there are no slip states and the arena is the one of before, array for array.
 - **Propositions**: one per named region (the robot is in it) and ``crash`` (the robot shares
   a cell with a Wumpus).
 - **Observation**: the robot's own cell and the turn, never a Wumpus. A slip state is
@@ -281,7 +282,7 @@ def find_problem(
         return Problem(
             ("slip",),
             f"slip {slip!r} is not a probability in [0, 1) (the chance that a move ends in "
-            "another neighbouring cell)",
+            "another cell next to the aimed one)",
         )
     return size_problem(
         width=width,
@@ -348,7 +349,7 @@ class Gridworld:
     sensor_cells: tuple[Cell, ...] | None = None
     sensing_radius: int | None = None
     wumpus_can_stay: bool = False
-    #: Probability p that a robot move ends in another neighbouring free cell (0 ≤ p < 1).
+    #: Probability p that a robot move ends in another free cell next to the aimed one (< 1).
     slip: float = 0.0
 
     def __post_init__(self) -> None:
@@ -493,16 +494,21 @@ class Gridworld:
     def slip_distribution(self) -> np.ndarray:
         """(E, 8): where a slip state puts the robot, per move direction from its cell.
 
-        Row ``e`` is the distribution over the directions of ``ROBOT_MOVES`` (0 where the
-        direction's move is not enabled at the cell): 1 − p on the chosen move and p spread
-        evenly over the cell's other enabled moves, or 1 on the chosen move if it has none.
+        Row ``e``, the robot on cell c aiming move d, is a distribution over the directions
+        of ``ROBOT_MOVES``: 1 − p on d and p spread evenly over the *slip directions*, the
+        other moves d' enabled at c whose cells are next to the aimed one (``max |d' − d|``
+        is 1: for an orthogonal d the two diagonals beside it and the two perpendiculars,
+        for a diagonal d its two orthogonal parts); 1 on d when there is no slip direction.
         """
         r, a = self.robot_moves
         enabled = self.robot_targets[r] >= 0  # (E, 8)
-        others = enabled.sum(axis=1) - 1
-        share = np.where(others > 0, self.slip / np.maximum(others, 1), 0.0)
-        dist = np.where(enabled, share[:, None], 0.0)
-        dist[np.arange(len(a)), a] = np.where(others > 0, 1.0 - self.slip, 1.0)
+        deltas = np.array(list(ROBOT_MOVES.values()))
+        beside = np.abs(deltas[None, :, :] - deltas[a][:, None, :]).max(axis=2) == 1
+        slips = enabled & beside
+        n = slips.sum(axis=1)
+        share = np.where(n > 0, self.slip / np.maximum(n, 1), 0.0)
+        dist = np.where(slips, share[:, None], 0.0)
+        dist[np.arange(len(a)), a] = np.where(n > 0, 1.0 - self.slip, 1.0)
         return dist
 
     def state_id(self, turn: int, robot: Cell, wumpus: Sequence[Cell]) -> int:
@@ -727,7 +733,7 @@ class Gridworld:
 
         Turn 0 (system) ``(r, w)`` → turn 1 ``(r', w)`` by a robot move, or with slip → the
         slip state ``(e, w)`` of the move; a slip state → turn 1 ``(r'', w)`` by nature's
-        ``robot:D`` moves, with the probabilities of :meth:`slip_distribution`. Then, for a
+        ``robot:D`` moves of positive probability (:meth:`slip_distribution`). Then, for a
         mix, turn 1 (environment) → turn 2 ``(r, w')`` by a joint move of the adversarial
         Wumpuses and turn 2 (random) → turn 0 ``(r, w'')`` by one of the random ones,
         uniformly; otherwise turn 1 (the environment's, or random) → turn 0 by a joint move
@@ -782,7 +788,9 @@ class Gridworld:
             ends = tgt[origin][:, None, :]  # (E, 1, 8): where each direction puts the robot
             dist = self.slip_distribution()[:, None, :]
             a0 = len(self._wumpus_action_names())
-            block(slip_base + e * K + w, ids(1, ends, w), a0, dist)
+            # Only the directions of positive probability are moves of the slip state.
+            there = np.where(dist > 0, ids(1, ends, w), -1)
+            block(slip_base + e * K + w, there, a0, dist)
             owner = np.concatenate([owner, np.full(len(origin) * K, 3, dtype=np.uint8)])
         edges = (owner, np.concatenate(src), np.concatenate(act), np.concatenate(dst))
         return (*edges, np.concatenate(prob) if self.slip > 0 else None)

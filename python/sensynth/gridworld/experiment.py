@@ -158,8 +158,10 @@ class ExperimentResult:
         """The reported figures (the keys of ``sensynth wumpus --json``).
 
         ``semantics`` is the question Win₁ answers (``"sure"``, or ``"almost-sure"`` with a
-        random Wumpus) and ``wumpus_moves`` how the Wumpuses move (``"adversarial"``,
-        ``"random"`` or ``"mixed"``). ``max_belief`` and ``max_belief_cells`` count the initial
+        random Wumpus or slip), ``wumpus_moves`` how the Wumpuses move (``"adversarial"``,
+        ``"random"`` or ``"mixed"``) and ``slip`` the robot's slip probability (0: none).
+        With slip, ``environment_moves`` counts nature's slip moves too (one per robot
+        move). ``max_belief`` and ``max_belief_cells`` count the initial
         belief too. Without a simulation (the initial belief is not winning) the simulation
         figures are None and ``losing_initial`` lists the losing initial states (else it is
         empty).
@@ -176,6 +178,7 @@ class ExperimentResult:
             "initial_winning": self.initial_winning,
             "semantics": self.solution.semantics,
             "wumpus_moves": self.scenario.world.moves,
+            "slip": self.scenario.world.slip,
             "losing_initial": [] if self.initial_winning else self.losing_initial(),
         }
         if self.sim is None:

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..output import atomic_write
 from ..sim import ENVIRONMENT, SENSING, SYSTEM
+from .domain import SLIP_PREFIX
 from .experiment import ExperimentResult
 
 REGION_COLOURS = ["#9ecae1", "#a1d99b", "#fdd0a2", "#dadaeb", "#fcbba1", "#c7e9c0"]
@@ -58,18 +59,38 @@ def _sensed(name: str, value: bool) -> str:
     return f"sensed {name}: {'yes' if value else 'no'}"
 
 
+def _slipped(name: str, meant: str | None) -> str:
+    # Nature's move at a slip state: where the robot ended, against the move it chose.
+    went = name.removeprefix(SLIP_PREFIX)
+    if went == meant:
+        return f"robot ended {DIRECTIONS.get(went, went)}, as it meant"
+    what = f"robot slipped {DIRECTIONS.get(went, went)}"
+    return what if meant is None else f"{what} (it meant {DIRECTIONS.get(meant, meant)})"
+
+
 def describe_step(result: ExperimentResult, step: int) -> str:
-    """A plain sentence for what happened at ``step`` and how many cells remain possible."""
+    """A plain sentence for what happened at ``step`` and how many cells remain possible.
+
+    With slip a robot move takes two steps: the move chosen (``robot set off east``, the
+    robot still drawn where it was) and where nature put it (``robot slipped north (it meant
+    east)`` or ``robot ended east, as it meant``).
+    """
     sim = result.sim
     if sim is None:
         return "not simulated"
     kind = int(sim.kind[step])
     names = (sim.game.sensor_names, sim.game.sys_actions, sim.game.env_actions)
     name = names[kind][int(sim.action[step])]
+    slippery = result.scenario.world.slip > 0
     if kind == SENSING:
         what = _sensed(name, bool(sim.value[step]))
     elif kind == SYSTEM:
-        what = _moved("robot", name)
+        what = f"robot set off {DIRECTIONS.get(name, name)}" if slippery else _moved("robot", name)
+    elif kind == ENVIRONMENT and slippery and name.startswith(SLIP_PREFIX):
+        # The step before a slip state's move is the robot's own (nothing comes between).
+        before = step - 1 if step > 0 and int(sim.kind[step - 1]) == SYSTEM else None
+        meant = None if before is None else sim.game.sys_actions[int(sim.action[before])]
+        what = _slipped(name, meant)
     elif kind == ENVIRONMENT:
         what = _moved("Wumpus" if len(result.scenario.world.wumpuses) == 1 else "Wumpuses", name)
     else:

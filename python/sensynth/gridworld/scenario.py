@@ -2,7 +2,7 @@
 
 A scenario file has the tables ``[grid]`` (``width``, ``height``, ``obstacles``, or a ``map``
 file with an optional ``cell`` merge factor, see :mod:`.maps`), ``[robot]``
-(``start``, ``slip``: the probability that a move ends in another neighbouring cell),
+(``start``, ``slip``: the probability that a move ends in another cell next to the aimed one),
 ``[regions]`` (name = cells), ``[[wumpus]]`` (``region``, ``start`` = cells or
 ``"unknown"``, ``can_stay``, ``moves`` = ``"adversarial"`` or ``"random"``), ``[sensors]``
 (``cells`` = ``"all"`` or cells, ``radius``, and the error model: ``false_positive``,
