@@ -339,12 +339,35 @@ def test_slip_keeps_a_room_the_wumpus_cannot_enter():
     assert ss.verify(g, sol).almost_sure
 
 
+def some_play_wins(game: ss.Game) -> np.ndarray:
+    """States from which some play visits F infinitely often (every player cooperating):
+    Z = the states that reach F ∩ Z in one step or more, as a greatest fixpoint."""
+    src, _, dst = game.edges()
+    z = np.ones(game.num_states, dtype=bool)
+    while True:
+        reach = np.zeros_like(z)
+        frontier = game.accepting & z
+        while True:  # the states with a path of one step or more into the frontier's set
+            step = np.zeros_like(z)
+            step[src[(frontier | reach)[dst]]] = True
+            if (step <= reach).all():
+                break
+            reach |= step
+        if (reach == z).all():
+            return z
+        z = reach
+
+
 def test_slip_empties_the_patrol_of_the_random_wumpus():
     """GF(r1 & F(r2 & F r3)) & G !crash: every round risks a crash, so its value is 0."""
     g, sol = Scenario.load(RANDOM_WUMPUS).solve()
     assert sol.initial_winning
     g, sol = Scenario.load(RANDOM_WUMPUS).with_slip(0.1).solve()
     assert sol.certify() is None and not sol.win.any()
+    # An MDP (no adversarial state) with an empty Win₁: value 0 everywhere. Yet the initial
+    # states are not surely lost: some plays win (nature never slips the robot badly).
+    assert not (g.owner == ss.Player.ENVIRONMENT).any()
+    assert some_play_wins(g)[g.initial].all()
 
 
 # -- the example whose value is strictly between 0 and 1 -------------------------------------
