@@ -630,13 +630,14 @@ class Gridworld:
         R, K, k = self.num_free, self.num_configs, len(self.wumpuses)
         nm = len(WUMPUS_MOVES) + (1 if self.wumpus_can_stay else 0)
         if self.moves == "mixed" or self.slip > 0:
-            # Explicit edge arrays (numpy, then the core's): about 64 bytes per edge. A slip
-            # state has at most 8 moves, and there are at most 8 per robot state.
+            # Explicit edge arrays (numpy, then the core's): about 64 bytes per edge. There
+            # are at most 8 slip states per robot state, each with at most 5 moves (the
+            # aimed cell and 4 slip cells).
             adv, rnd = self._movers()
             wumpus = nm ** len(adv) + nm ** len(rnd) if self.moves == "mixed" else nm**k
             slip_states = 8 * R * K if self.slip > 0 else 0
             n = self.turns * R * K + slip_states
-            edges = R * K * (len(ROBOT_MOVES) + wumpus) + 8 * slip_states
+            edges = R * K * (len(ROBOT_MOVES) + wumpus) + 5 * slip_states
             arena = n * (30 + len(self.regions) + 1) + 64 * edges
             step = 9 * K * wumpus
         else:
@@ -745,19 +746,35 @@ class Gridworld:
         src, act, dst, prob = [], [], [], []
 
         def block(
-            here: np.ndarray, there: np.ndarray, a0: int, p: np.ndarray | None = None
+            here: np.ndarray,
+            there: np.ndarray,
+            a0: int,
+            p: np.ndarray | None = None,
+            moves: np.ndarray | None = None,
         ) -> None:
             # State ids broadcast to (rows, K, moves); there < 0 where a move is not enabled.
+            # The moves' action ids are a0 + their column, or a0 + ``moves``.
             ok = there >= 0
-            src.append(np.broadcast_to(here, ok.shape)[ok])
-            act.append(np.broadcast_to(a0 + np.arange(ok.shape[2]), ok.shape)[ok])
-            dst.append(np.broadcast_to(there, ok.shape)[ok])
+            a = a0 + (np.arange(ok.shape[2]) if moves is None else moves)
+            src.append(np.broadcast_to(here, ok.shape)[ok].astype(np.uint32))
+            act.append(np.broadcast_to(a, ok.shape)[ok].astype(np.uint32))
+            dst.append(np.broadcast_to(there, ok.shape)[ok].astype(np.uint32))
             prob.append(
                 np.full(int(ok.sum()), np.nan) if p is None else np.broadcast_to(p, ok.shape)[ok]
             )
 
         def ids(turn: int, next_r: np.ndarray, next_w: np.ndarray) -> np.ndarray:
             return np.where((next_r >= 0) & (next_w >= 0), (turn * R + next_r) * K + next_w, -1)
+
+        def compact(table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            # A (rows, moves) table, -1 where a move is not enabled → the enabled moves first,
+            # in move order, padded with -1 to the most any row has, and their move indices:
+            # the 64 joint moves of three Wumpuses are mostly disabled, and the (rows, K,
+            # moves) arrays below shrink as much.
+            on = table >= 0
+            width = int(on.sum(axis=1).max(initial=1))
+            way = np.argsort(~on, axis=1, kind="stable")[:, :width]
+            return np.take_along_axis(table, way, axis=1), way
 
         slip_base = T * R * K
         if self.slip > 0:
@@ -773,24 +790,26 @@ class Gridworld:
             block((0 * R + r) * K + w, ids(1, tgt[:, None, :], w), 0)  # the configuration stays
         if self.moves == "mixed":
             adv, rnd = self._movers()
-            adv_step = self._wumpus_step(adv)[None, :, :]
-            block((1 * R + r) * K + w, ids(2, r, adv_step), 0)  # the adversarial Wumpuses
-            rnd_step = self._wumpus_step(rnd)[None, :, :]
-            block((2 * R + r) * K + w, ids(0, r, rnd_step), adv_step.shape[2])  # the random
+            adv_step = self._wumpus_step(adv)
+            step, way = compact(adv_step)  # the adversarial Wumpuses move, the robot stays
+            block((1 * R + r) * K + w, ids(2, r, step[None]), 0, moves=way[None])
+            step, way = compact(self._wumpus_step(rnd))  # then the random ones
+            block((2 * R + r) * K + w, ids(0, r, step[None]), adv_step.shape[1], moves=way[None])
             owners = [1, 2, 3]
         else:
-            block((1 * R + r) * K + w, ids(0, r, self._wumpus_step()[None, :, :]), 0)
+            step, way = compact(self._wumpus_step())
+            block((1 * R + r) * K + w, ids(0, r, step[None]), 0, moves=way[None])
             owners = [1, 3 if self.moves == RANDOM else 2]
         owner = np.repeat(np.array(owners, dtype=np.uint8), R * K)
         if self.slip > 0:
             origin = self.robot_moves[0]
             e = np.arange(len(origin), dtype=np.int64)[:, None, None]
-            ends = tgt[origin][:, None, :]  # (E, 1, 8): where each direction puts the robot
-            dist = self.slip_distribution()[:, None, :]
+            # Only the directions of positive probability are moves of a slip state.
+            dist = self.slip_distribution()
+            ends, way = compact(np.where(dist > 0, tgt[origin], -1))  # (E, at most 5)
+            p = np.take_along_axis(dist, way, axis=1)[:, None, :]
             a0 = len(self._wumpus_action_names())
-            # Only the directions of positive probability are moves of the slip state.
-            there = np.where(dist > 0, ids(1, ends, w), -1)
-            block(slip_base + e * K + w, there, a0, dist)
+            block(slip_base + e * K + w, ids(1, ends[:, None, :], w), a0, p, way[:, None, :])
             owner = np.concatenate([owner, np.full(len(origin) * K, 3, dtype=np.uint8)])
         edges = (owner, np.concatenate(src), np.concatenate(act), np.concatenate(dst))
         return (*edges, np.concatenate(prob) if self.slip > 0 else None)
