@@ -2,9 +2,9 @@
 
 A robot move leads to a slip state of nature whose moves put the robot in the aimed cell
 with probability 1 − p and in each of the n other cells it can reach next to the aimed one
-with p / n (docs/scenarios.md, "Slippery moves"). The arena is compared with a hand-written reference of
-that rule on random small grids; ``slip = 0`` keeps the arena of before, array for array
-(digests recorded at bb5fd9a, before the key existed); the example
+with p / n (docs/scenarios.md, "Slippery moves"). The arena is compared with a hand-written
+reference of that rule on random small grids; ``slip = 0`` keeps the arena of before, array
+for array (digests recorded at bb5fd9a, before the key existed); the example
 ``examples/data/slippery_wumpus.toml`` has a value strictly between 0 and 1.
 """
 
