@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from hypothesis import strategies as st
 
 import sensynth as ss
+from quant_reference import QGame, qgame
 from reference import RefGame
 
 SYS_ACTIONS = ["a", "b", "c"]
@@ -90,3 +93,131 @@ def explicit_game(
 
 def to_game(g: RefGame, sensors: list[ss.Sensor] | None = None) -> ss.Game:
     return explicit_game(g.owner, g.succ, g.accepting, g.initial, obs=g.obs, sensors=sensors)
+
+
+@dataclass(frozen=True)
+class QuantCase:
+    """A small 2½-player Büchi game for the quantitative tests, in the description
+    ``explicit_game`` and tests/quant_reference.py both take."""
+
+    owner: list[int]
+    succ: list[dict[str, int]]
+    accepting: set[int]
+    initial: list[int]
+    doomed: set[int]
+    prob: list[dict[str, float] | None] | None
+
+    def game(self) -> ss.Game:
+        return explicit_game(
+            self.owner, self.succ, self.accepting, self.initial, doomed=self.doomed, prob=self.prob
+        )
+
+    def ref(self) -> QGame:
+        return qgame(self.owner, self.succ, self.accepting, self.doomed, self.prob)
+
+
+@st.composite
+def quant_games(draw, max_states: int = 7, max_pairs: int = 256) -> QuantCase:
+    """Small games with system, adversarial and random states, with at most ``max_pairs``
+    pure memoryless strategy pairs (for the brute-force oracle). A random state's moves are
+    uniform or dyadic (k/16, exact in a float), so the float game and the exact game agree."""
+    # Random states are drawn twice as often and mostly branch, and most games end in a won
+    # sink (a system self-loop in F) and a lost one (a system dead end), so that values
+    # strictly between 0 and 1 are common.
+    sinks = draw(st.integers(0, 3)) > 0
+    n = draw(st.integers(1, max_states - 2 if sinks else max_states))
+    total = n + 2 if sinks else n
+    owner = [draw(st.sampled_from([3, 1, 2, 3])) for _ in range(n)] + [1, 1][: total - n]
+    succ = []
+    for q in range(n):
+        names = SYS_ACTIONS if owner[q] == 1 else ENV_ACTIONS
+        lo = (1 if draw(st.integers(0, 3)) == 0 else 2) if owner[q] == 3 else 0
+        chosen = draw(st.permutations(names))[: draw(st.integers(lo, 3))]
+        # With the sinks, one move in three goes to one of them.
+        far = [n, n + 1] if sinks else []
+        succ.append(
+            {
+                a: draw(
+                    st.sampled_from(far)
+                    if far and draw(st.integers(0, 2)) == 0
+                    else st.integers(0, n - 1)
+                )
+                for a in sorted(chosen)
+            }
+        )
+    if sinks:
+        succ += [{"a": n}, {}]
+    pairs = math.prod(len(s) for q, s in enumerate(succ) if owner[q] != 3 and s)
+    for q in reversed(range(n)):
+        # Trim choices to one move each, from the end, until the oracle can enumerate them.
+        if pairs <= max_pairs:
+            break
+        if owner[q] != 3 and len(succ[q]) > 1:
+            pairs //= len(succ[q])
+            succ[q] = dict([sorted(succ[q].items())[0]])
+    accepting = {q for q in range(n) if draw(st.integers(0, 2)) == 0} | ({n} if sinks else set())
+    doomed = {q for q in range(n) if draw(st.integers(0, 9)) == 0}
+    initial = sorted(set(draw(st.lists(st.integers(0, total - 1), min_size=1, max_size=2))))
+    prob: list[dict[str, float] | None] | None = None
+    if draw(st.booleans()):
+        prob = []
+        for q in range(total):
+            k = len(succ[q])
+            if owner[q] != 3 or draw(st.booleans()):
+                prob.append(None)
+                continue
+            cuts = sorted(
+                draw(st.lists(st.integers(1, 15), unique=True, min_size=k - 1, max_size=k - 1))
+            )
+            parts = [b - a for a, b in zip([0, *cuts], [*cuts, 16])]
+            prob.append({a: w / 16 for a, w in zip(sorted(succ[q]), parts)})
+    return QuantCase(owner, succ, accepting, initial, doomed, prob)
+
+
+def random_quant_game(seed: int, max_states: int = 7, max_pairs: int = 256) -> QuantCase:
+    """A game like :func:`quant_games` draws, from a seed (numpy): up to ``max_states``
+    states and the two sinks, broader than hypothesis's own search (which mutates a few
+    games), and no less reproducible."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, max_states + 1))  # and the two sinks
+    owner = [int(rng.choice([1, 2, 3])) for _ in range(n)] + [1, 1]
+    succ: list[dict[str, int]] = []
+    pairs = 1
+    for q in range(n):
+        names = SYS_ACTIONS if owner[q] == 1 else ENV_ACTIONS
+        lo = (1 if rng.integers(4) == 0 else 2) if owner[q] == 3 else int(rng.integers(8) > 0)
+        k = int(rng.integers(lo, 4))
+        if owner[q] != 3 and pairs * max(k, 1) > max_pairs:
+            k = min(k, 1)
+        pairs *= max(k, 1) if owner[q] != 3 else 1
+        moves = sorted(rng.permutation(names)[:k].tolist())
+        succ.append(
+            {
+                a: n + int(rng.integers(2)) if rng.integers(3) == 0 else int(rng.integers(n))
+                for a in moves
+            }
+        )
+    succ += [{"a": n}, {}]
+    accepting = {q for q in range(n) if rng.integers(3) == 0} | {n}
+    doomed = {q for q in range(n) if rng.integers(15) == 0}
+    initial = sorted({int(x) for x in rng.integers(0, n + 2, size=int(rng.integers(1, 3)))})
+    prob: list[dict[str, float] | None] | None = None
+    if rng.integers(2):
+        prob = []
+        for q in range(n + 2):
+            k = len(succ[q])
+            if owner[q] != 3 or rng.integers(2):
+                prob.append(None)
+                continue
+            cuts = sorted(rng.choice(np.arange(1, 16), size=k - 1, replace=False).tolist())
+            parts = [b - a for a, b in zip([0, *cuts], [*cuts, 16])]
+            prob.append({a: w / 16 for a, w in zip(sorted(succ[q]), parts)})
+    return QuantCase(owner, succ, accepting, initial, doomed, prob)
+
+
+def any_quant_games(max_states: int = 7) -> st.SearchStrategy[QuantCase]:
+    """Either kind: hypothesis's own draws (they shrink) or seeded numpy draws (broader)."""
+    return st.one_of(
+        quant_games(max_states),
+        st.integers(0, 2**32 - 1).map(lambda s: random_quant_game(s, max_states)),
+    )
