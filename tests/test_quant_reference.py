@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 import quant_reference as qr
 import sensynth as ss
+from storm_reference import mdp_choices, storm_values
 from strategies import QuantCase, any_quant_games, explicit_game
 
 F = Fraction
@@ -219,49 +220,6 @@ def zero_by_graph(g: qr.QGame, target: set[int], *, maximize: bool) -> set[int]:
         z = keep
 
 
-def mdp_choices(
-    g: qr.QGame, prob: list[dict[str, float] | None] | None, *, buchi: bool
-) -> list[list[dict[int, Fraction]]]:
-    """The choices (distributions) of every state of the game read as an MDP, every choice
-    state one chooser's. For Büchi, with the oracle's two sinks as states n (winning) and
-    n + 1: doomed states and system dead ends move to n + 1, environment dead ends to n. For
-    reachability (as reach_values reads it), a dead end loops on itself and doomed marks are
-    ignored."""
-    win, lose = g.n, g.n + 1
-    rows: list[list[dict[int, Fraction]]] = []
-    for q in range(g.n):
-        if buchi and q in g.doomed:
-            rows.append([{lose: F(1)}])
-        elif not g.succ[q]:
-            stop = q if not buchi else win if g.owner[q] == qr.ENVIRONMENT else lose
-            rows.append([{stop: F(1)}])
-        elif g.owner[q] == qr.RANDOM:
-            # From the description, not from the oracle's normalised copy.
-            given = None if prob is None else prob[q]
-            row: dict[int, Fraction] = {}
-            for a, d in g.succ[q].items():
-                x = F(1, len(g.succ[q])) if given is None else F(given[a])
-                row[d] = row.get(d, F(0)) + x
-            rows.append([row])
-        else:
-            rows.append([{d: F(1)} for d in sorted(set(g.succ[q].values()))])
-    return rows + [[{win: F(1)}], [{lose: F(1)}]] if buchi else rows
-
-
-def drn(choices: list[list[dict[int, Fraction]]], labels: dict[str, set[int]]) -> str:
-    """A Storm DRN MDP with these choices (state 0 initial), probabilities as exact
-    fractions."""
-    out = ["@type: MDP", "@parameters", "", "@reward_models", "", "@nr_states"]
-    out += [str(len(choices)), "@nr_choices", str(sum(len(c) for c in choices)), "@model"]
-    for q, cs in enumerate(choices):
-        names = (["init"] if q == 0 else []) + [k for k, s in labels.items() if q in s]
-        out.append(f"state {q} " + " ".join(names))
-        for i, row in enumerate(cs):
-            out.append(f"\taction {i}")
-            out += [f"\t\t{d} : {x.numerator}/{x.denominator}" for d, x in sorted(row.items())]
-    return "\n".join(out) + "\n"
-
-
 @pytest.mark.parametrize("maximize", [True, False], ids=["Pmax", "Pmin"])
 def test_mdp_values_agree_with_storm(tmp_path, maximize: bool):
     # Random games read as MDPs: every choice state the system's (Pmax) or the adversary's
@@ -273,13 +231,7 @@ def test_mdp_values_agree_with_storm(tmp_path, maximize: bool):
     chooser = qr.SYSTEM if maximize else qr.ENVIRONMENT
 
     def storm(choices, labels, prop):
-        path = tmp_path / "m.drn"
-        path.write_text(drn(choices, labels))
-        model = sp.build_model_from_drn(str(path))
-        res = sp.model_checking(
-            model, sp.parse_properties(prop)[0], environment=sp.environments.sound()
-        )
-        return res.get_value_vector()
+        return storm_values(sp, tmp_path / "m.drn", choices, labels, prop)
 
     mid = 0
     for seed in range(120):
