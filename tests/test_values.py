@@ -20,10 +20,12 @@ from hypothesis import strategies as st
 
 import quant_reference as qr
 import sensynth as ss
-from strategies import QuantCase, any_quant_games, explicit_game
+from storm_reference import mdp_choices, storm_values
+from strategies import QuantCase, any_quant_games, explicit_game, random_quant_game
 
 F = Fraction
 STRATEGY_SLACK = 1e-12  # float rounding allowed when comparing a strategy's exact value
+STORM_SLACK = 2e-6  # Storm's sound engine: within its default precision 1e-6 (relative)
 
 
 def strategy_of(game: ss.Game, ids: np.ndarray, player: int) -> qr.Strategy:
@@ -88,6 +90,35 @@ def test_intervals_hold_the_exact_values_on_random_games(case: QuantCase, epsilo
     game = case.game()
     res = ss.values(game) if epsilon == 1e-6 else ss.values(game, epsilon=epsilon)
     check_values(game, res, qr.values(case.ref()), epsilon)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_strategies_keep_their_promises_on_bigger_games(tmp_path, seed: int):
+    # Up to 40 states and no limit on the strategies, too many to enumerate: each strategy
+    # is evaluated on its own MDP by Storm's sound engine (Pmin against σ, Pmax against τ).
+    # val(σ) ≤ value ≤ val(τ), so lo ≤ val(σ) and val(τ) ≤ hi with hi − lo ≤ ε certify the
+    # interval up to Storm's precision.
+    sp = pytest.importorskip("stormpy")
+    case = random_quant_game(10_000 + seed, max_states=40, max_pairs=2**62)
+    game = case.game()
+    res = ss.values(game)
+    n, g = game.num_states, qr.from_game(game)
+    assert (res.hi - res.lo <= 1e-6).all() and res.complete is True
+    assert np.array_equal(res.lo == 1, ss.solve(game).win)
+    acc = {"acc": set(g.accepting) | {n}}
+    sigma = strategy_of(game, res.strategy, qr.SYSTEM)
+    tau = strategy_of(game, res.adversary_strategy, qr.ENVIRONMENT)
+    path = tmp_path / "m.drn"
+    got = storm_values(
+        sp, path, mdp_choices(g, case.prob, buchi=True, fixed=sigma), acc, 'Pmin=? [GF "acc"]'
+    )
+    conceded = storm_values(
+        sp, path, mdp_choices(g, case.prob, buchi=True, fixed=tau), acc, 'Pmax=? [GF "acc"]'
+    )
+    for q in range(n):
+        assert got[q] >= res.lo[q] - STORM_SLACK, f"state {q}: σ gets {got[q]} < lo {res.lo[q]}"
+        assert conceded[q] <= res.hi[q] + STORM_SLACK, f"state {q}: τ concedes {conceded[q]}"
+    assert res.certify() is True
 
 
 def test_the_issues_half_example():
