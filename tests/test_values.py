@@ -25,6 +25,10 @@ from strategies import QuantCase, any_quant_games, explicit_game, random_quant_g
 
 F = Fraction
 STRATEGY_SLACK = 1e-12  # float rounding allowed when comparing a strategy's exact value
+# Containment is checked up to a few ulps: a game's probabilities are floats (uniform 1/3 is
+# 0.333...3), so its exact value is only defined to about 1e-16. test_bounds_are_rounded_
+# outwards checks the strict containment on games whose probabilities are exact floats.
+ROUNDING_SLACK = F(1, 10**15)
 STORM_SLACK = 2e-6  # Storm's sound engine: within its default precision 1e-6 (relative)
 
 
@@ -48,8 +52,15 @@ def strategy_of(game: ss.Game, ids: np.ndarray, player: int) -> qr.Strategy:
     return out
 
 
-def check_values(game: ss.Game, res: ss.Values, exact: list[Fraction], epsilon: float) -> None:
-    """Every promise of a result, against the exact values."""
+def check_values(
+    game: ss.Game,
+    res: ss.Values,
+    exact: list[Fraction],
+    epsilon: float,
+    *,
+    slack: Fraction = ROUNDING_SLACK,
+) -> None:
+    """Every promise of a result, against the exact values (containment up to ``slack``)."""
     n = game.num_states
     assert isinstance(res, ss.Values)
     assert res.game is game
@@ -59,7 +70,9 @@ def check_values(game: ss.Game, res: ss.Values, exact: list[Fraction], epsilon: 
     lo, hi = res.lo.tolist(), res.hi.tolist()
     for q in range(n):
         # Exact comparisons: a float converts to a Fraction without rounding.
-        assert F(lo[q]) <= exact[q] <= F(hi[q]), f"state {q}: {exact[q]} not in [{lo[q]}, {hi[q]}]"
+        assert F(lo[q]) - slack <= exact[q] <= F(hi[q]) + slack, (
+            f"state {q}: {exact[q]} not in [{lo[q]}, {hi[q]}]"
+        )
         assert 0 <= lo[q] <= hi[q] <= 1
         assert hi[q] - lo[q] <= epsilon, f"state {q}: width {hi[q] - lo[q]} > {epsilon}"
     assert res.complete is True
@@ -159,6 +172,33 @@ def test_a_pure_dtmc():
     check_values(game, res, [F(1, 4), F(1), F(0), F(1), F(5, 8)], 1e-6)
     assert (res.strategy == -1).all() and (res.adversary_strategy == -1).all()
     assert res.initial[0] <= 0.25 <= res.initial[1]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="main 49920b6: state 4 gets lo = hi = 1 - fl(1/3), one ulp above its value 2/3",
+)
+def test_bounds_are_rounded_outwards():
+    # Values that are not floats, strictly contained: 1/3 at state 0 (1/4 won, 1/2 lost, 1/4
+    # again: v = 1/4 + v/4) and 2/3 at state 1 (1/2 won, 1/4 lost, 1/4 again), with
+    # probabilities exact in binary; the nearest float to 1/3 lies below it and the nearest
+    # to 2/3 above it, so lo must round down and hi up. State 4 moves uniformly to two won
+    # states and a lost one: 2/3 with the exact thirds, 2·fl(1/3) < 2/3 with the float ones;
+    # 1 − fl(1/3) = 0.66666666666666674 is above both.
+    owner = [3, 3, 1, 1, 3, 1]
+    succ = [
+        {"x": 2, "y": 3, "z": 0},
+        {"x": 2, "y": 3, "z": 1},
+        {"a": 2},
+        {},
+        {"x": 2, "y": 5, "z": 3},
+        {"a": 5},
+    ]
+    prob = [{"x": 0.25, "y": 0.5, "z": 0.25}, {"x": 0.5, "y": 0.25, "z": 0.25}] + [None] * 4
+    game = explicit_game(owner, succ, {2, 5}, [0, 1], prob=prob)
+    exact = [F(1, 3), F(2, 3), F(1), F(0), F(2, 3), F(1)]
+    assert qr.game_values(owner, succ, {2, 5}, prob=prob) == exact
+    check_values(game, ss.values(game), exact, 1e-6, slack=F(0))
 
 
 @pytest.mark.parametrize("epsilon", [0.0, -1e-6, 1.0, 1.5, math.nan])
