@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 import quant_reference as qr
 import sensynth as ss
+from stochastic_reference import StochGame, almost_sure_win
 from storm_reference import mdp_choices, storm_values
 from strategies import QuantCase, any_quant_games, explicit_game
 
@@ -131,6 +132,9 @@ def test_value_one_exactly_on_the_almost_sure_region(case: QuantCase):
     v = qr.values(case.ref())
     win = set(np.flatnonzero(ss.solve(case.game()).win).tolist())
     assert {q for q, x in enumerate(v) if x == 1} == win
+    # And the existing brute force of the almost-sure region (support only) agrees.
+    ref = StochGame(case.owner, case.succ, case.accepting, case.initial, case.doomed)
+    assert almost_sure_win(ref) == win
     assert all(0 <= x <= 1 for x in v)
 
 
