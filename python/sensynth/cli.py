@@ -30,7 +30,7 @@ from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .errors import BudgetError, SensynthError
+from .errors import BudgetError, InvalidArgumentError, SensynthError
 from .output import OutputError, check_target, together
 from .schema import key_path
 
@@ -86,6 +86,16 @@ def _rate(what: str, lo_open: bool = False) -> Callable[[str], float]:
 
     parse.__name__ = "number"
     return parse
+
+
+def _epsilon(text: str) -> float:
+    try:
+        v = float(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and 0 < v < 1):
+        raise argparse.ArgumentTypeError(f"must be strictly between 0 and 1, got {text!r}")
+    return v
 
 
 def _gib(text: str) -> float:
@@ -148,8 +158,17 @@ def _round(v: float) -> float:
     return float(f"{v:.{DIGITS}g}") + 0.0
 
 
+class _Exact:
+    """Floats to print as they are (certified bounds: rounding could overstate them)."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+
 def _json_ready(v: Any) -> Any:
     """Floats rounded (:func:`_round`), NaN/inf as null, numpy scalars as Python numbers."""
+    if isinstance(v, _Exact):
+        return v.value
     if isinstance(v, bool) or v is None or isinstance(v, str):
         return v
     if isinstance(v, dict):
@@ -268,25 +287,33 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     t1 = time.perf_counter()
     sol = solve(game)
     t2 = time.perf_counter()
+    vals = _values_of(args, game, sol)
+    t3 = time.perf_counter()
+    verdict = _threshold_verdict(args, vals)
     if args.pgsolver:
         text = game.to_pgsolver()
         assert isinstance(text, str)
         write_text(args.pgsolver, text)
     if args.json:
-        _print_json(
-            {
-                "states": game.num_states,
-                "edges": game.num_edges,
-                "build_s": t1 - t0,
-                "solve_s": t2 - t1,
-                "initial_winning": sol.initial_winning,
-                "semantics": sol.semantics,
-                "win": [int(q) for q in sol.win.nonzero()[0]],
-                "rank": sol.rank.tolist(),
-                "strategy": sol.strategy_names(),
-                "num_layers": sol.num_layers,
-            }
-        )
+        doc: dict[str, Any] = {
+            "states": game.num_states,
+            "edges": game.num_edges,
+            "build_s": t1 - t0,
+            "solve_s": t2 - t1,
+            "initial_winning": sol.initial_winning,
+            "semantics": sol.semantics,
+            "win": [int(q) for q in sol.win.nonzero()[0]],
+            "rank": sol.rank.tolist(),
+            "strategy": sol.strategy_names(),
+            "num_layers": sol.num_layers,
+        }
+        if vals is not None:
+            doc["value"] = _Exact(vals.to_json())
+            doc["value_s"] = t3 - t2
+            doc["value_reading"] = _value_reading(game)
+            if verdict is not None:
+                doc["threshold"] = verdict
+        _print_json(doc)
         return 0
     from rich.table import Table
 
@@ -301,24 +328,89 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     t.add_row("Win₁", f"{sol.semantics} winning")
     t.add_row("build (s)", _fmt(t1 - t0))
     t.add_row("solve (s)", _fmt(t2 - t1))
+    if vals is not None:
+        lo, hi = vals.initial
+        t.add_row(
+            "value at the initial states",
+            f"[{lo:.9g}, {hi:.9g}]" + ("" if vals.complete else " (incomplete)"),
+        )
+        t.add_row("value reading", _value_reading(game))
+        if verdict is not None:
+            t.add_row(f"property {verdict['property']}", _fmt(verdict["holds"]))
+        t.add_row("value (s)", _fmt(t3 - t2))
     con.print(t)
     if game.num_states <= 40:
-        st = Table("state", "owner", "F", "rank", "WS", "allow")
+        cols = ["state", "owner", "F", "rank", "WS", "allow"]
+        st = Table(*cols, *(["value"] if vals is not None else []))
         for q in range(game.num_states):
-            st.add_row(
+            row = [
                 game.state_name(q),
                 {1: "sys", 2: "env", 3: "random"}[int(game.owner[q])],
                 "*" if game.accepting[q] else "",
                 str(int(sol.rank[q])),
                 sol.strategy_name(q) or "",
                 ",".join(sol.allow(q)),
-            )
+            ]
+            if vals is not None:
+                row.append(f"[{vals.lo[q]:.6g}, {vals.hi[q]:.6g}]")
+            st.add_row(*row)
         con.print(st)
     if not sol.initial_winning:
         _losing_lines(con, [game.state_name(int(q)) for q in sol.losing_initial])
     if args.pgsolver:
         _say(con, f"PGSolver game written to {args.pgsolver}")
     return 0
+
+
+def _values_of(args: argparse.Namespace, game: Any, sol: Any) -> Any:
+    """The game's values when ``--value`` is given (or the property has a threshold)."""
+    from .values import values
+
+    if getattr(args, "epsilon", None) is not None and not args.value:
+        raise InvalidArgumentError("--epsilon: only with --value")
+    if not (args.value or _threshold_of(args) is not None):
+        return None
+    eps = args.epsilon if args.epsilon is not None else 1e-6
+    return values(game, eps, solution=sol)
+
+
+def _value_reading(game: Any) -> str:
+    """What the values are a probability of, in words (for tables and JSON)."""
+    import numpy as np
+
+    if len(np.unique(np.asarray(game.obs))) < game.num_states:
+        return (
+            "complete information: an upper bound of what an observation-based controller "
+            "reaches (the observations are ignored)"
+        )
+    return "complete information"
+
+
+def _threshold_of(args: argparse.Namespace) -> tuple[str, float] | None:
+    """The quantitative threshold of a Storm property (``P>=0.9 [...]``), if any."""
+    text = getattr(args, "property", None)
+    if not text or not _is_model_file(args.file):
+        return None
+    from .storm import parse_property
+
+    return parse_property(text).threshold
+
+
+def _threshold_verdict(args: argparse.Namespace, vals: Any) -> dict[str, Any] | None:
+    """Is the threshold of the property met at the initial states? (None: no threshold.)"""
+    th = _threshold_of(args)
+    if th is None or vals is None:
+        return None
+    op, bound = th
+    lo, hi = vals.initial
+    decide = {
+        ">=": (lo >= bound, hi < bound),
+        ">": (lo > bound, hi <= bound),
+        "<=": (hi <= bound, lo > bound),
+        "<": (hi < bound, lo >= bound),
+    }[op]
+    holds = True if decide[0] else False if decide[1] else None
+    return {"property": args.property, "holds": holds, "bound": [op, bound], "value": [lo, hi]}
 
 
 ROWS = [
@@ -356,7 +448,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         env=args.env,
         risk=args.risk,
         reading_budget=args.reading_budget,
-    ).with_wumpus_moves(args.wumpus_moves)
+    ).with_wumpus_moves(args.wumpus_moves).with_slip(args.slip)
     if (args.false_positive, args.false_negative, args.delay) != (None, None, None):
         _check_rates(args, scenario)
         scenario = scenario.with_noise(
@@ -405,7 +497,9 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     paper = experiment.paper_applies(scenario)
     run_info = (
         f"mode {scenario.mode}, env {scenario.env}, seed {scenario.seed}, "
-        f"{scenario.world.moves} Wumpus moves: {fig['semantics']} winning"
+        f"{scenario.world.moves} Wumpus moves"
+        + (f", slip {scenario.world.slip:g}" if scenario.world.slip else "")
+        + f": {fig['semantics']} winning"
     )
     _say(con, f"{scenario.name}: {scenario.task}  ({run_info})")
     t = Table()
@@ -1076,6 +1170,16 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
         ),
     )
     p.add_argument(
+        "--slip",
+        type=_rate("the slip"),
+        metavar="P",
+        help=_help(
+            "probability that a robot move ends in another free cell next to the aimed one "
+            "(slippery moves: almost-sure winning)",
+            "the scenario's robot.slip, else 0" if scenario_file else "0",
+        ),
+    )
+    p.add_argument(
         "--risk",
         type=_rate("the risk"),
         metavar="DELTA",
@@ -1220,6 +1324,18 @@ def build_parser() -> argparse.ArgumentParser:
         type=_output_file,
         metavar="OUT",
         help="also write the game in PGSolver format",
+    )
+    s.add_argument(
+        "--value",
+        action="store_true",
+        help="also compute the value of every state (the best probability of the task, "
+        "as certified intervals)",
+    )
+    s.add_argument(
+        "--epsilon",
+        type=_epsilon,
+        metavar="E",
+        help=_help("width of the value intervals (with --value)", "1e-6"),
     )
     _json_option(s)
     _budget_options(s)

@@ -183,14 +183,16 @@ class Formula:
 
 @dataclass(frozen=True)
 class StormProperty:
-    """A parsed qualitative property.
+    """A parsed property.
 
     Attributes:
         text: The property as given.
         name: Its name (``"name": P...``), if any.
         operator: ``"P"``, ``"Pmax"``, ``"Pmin"``, or ``None`` for a bare path formula.
-        query: ``"=?"`` or ``">=1"`` (a bare path formula: ``"=?"``).
+        query: ``"=?"`` or ``">=1"`` (a bare path formula, or a quantitative threshold:
+            ``"=?"``).
         formula: The path formula.
+        threshold: A quantitative bound (``P>=0.9 [...]``: ``(">=", 0.9)``), else None.
     """
 
     text: str
@@ -198,6 +200,7 @@ class StormProperty:
     operator: str | None
     query: str
     formula: Formula
+    threshold: tuple[str, float] | None = None
 
     def quantifier(self, kind: str) -> str:
         """Who resolves the nondeterminism for the question "= 1?" on a model of ``kind``.
@@ -213,6 +216,18 @@ class StormProperty:
         if kind == "dtmc":
             return "system"
         op = self.operator
+        if self.threshold is not None:
+            if kind == "pomdp":
+                raise SpecError(
+                    f"property {self.text!r}: a probability bound on a POMDP is not decided "
+                    "(its complete-information value only bounds the observation-based one "
+                    "from above): write Pmax=? [...] for that value"
+                )
+            if op == "P":
+                # Storm's reading: a bound holds for every scheduler, so a lower bound is
+                # checked on the least probability and an upper bound on the greatest.
+                return "adversary" if self.threshold[0] in (">=", ">") else "system"
+            return "system" if op == "Pmax" else "adversary"
         if op is None or op == "Pmax":
             return "system"
         if op == "P" and self.query == "=?":
@@ -306,6 +321,7 @@ def parse_property(text: str, *, where: str = "property") -> StormProperty:
     kind, tok, col = t.peek()
     operator: str | None = None
     query = "=?"
+    threshold: tuple[str, float] | None = None
     if kind == "id" and tok in ("P", "Pmax", "Pmin"):
         operator = tok
         t.take()
@@ -317,13 +333,14 @@ def parse_property(text: str, *, where: str = "property") -> StormProperty:
             if k3 != "num":
                 raise t.error(c3, f"expected a probability after {op!r}")
             value = float(num)
-            if not (op == ">=" and value == 1.0):
-                raise t.error(
-                    c2,
-                    f"the threshold {op}{num} is quantitative; sensynth answers the qualitative "
-                    "question = 1: write Pmax=? [...] or Pmax>=1 [...]",
-                )
-            query = ">=1"
+            if not 0.0 <= value <= 1.0:
+                raise t.error(c3, f"a probability bound must be in [0, 1], got {num}")
+            if op == "=":
+                raise t.error(c2, "a probability bound takes <, <=, > or >=, not =")
+            if op == ">=" and value == 1.0:
+                query = ">=1"
+            else:
+                threshold = (op, value)
         elif op == "{":
             raise t.error(c2, "reward model names belong to reward properties, not supported")
         else:
@@ -349,7 +366,9 @@ def parse_property(text: str, *, where: str = "property") -> StormProperty:
     if end[0] != "end":
         more = "; give one property" if end[1] == ";" else ""
         raise t.error(end[2], f"unexpected {end[1]!r} after the property{more}")
-    return StormProperty(text=text, name=name, operator=operator, query=query, formula=formula)
+    return StormProperty(
+        text=text, name=name, operator=operator, query=query, formula=formula, threshold=threshold
+    )
 
 
 def _bound_check(t: _Tokens, op: str) -> None:
