@@ -267,6 +267,10 @@ NOT_WINNABLE = (
     "the initial belief is not winning: from these states no controller meets the task, "
     "even with complete information"
 )
+NOT_ALMOST_SURELY = (
+    "the initial belief is not winning: from these states no controller meets the task "
+    "with probability 1, even with complete information"
+)
 
 
 # --------------------------------------------------------------------------------------------
@@ -488,6 +492,18 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         with _frame_progress(not args.json, frames) as progress:
             write_gif(result, args.gif, steps=frames, progress=progress)
     status = 0 if winnable else EXIT_NOT_WINNABLE
+    bound = None
+    if not winnable:
+        # The best probability with complete information bounds what any controller that
+        # sees less can reach (the composite controller cannot start outside Win₁).
+        from .values import values
+
+        with _phase(_phase_factory(not args.json), "computing the values"):
+            vals = values(result.game, solution=result.solution)
+        bound = vals.initial
+        fig["value_upper_bound"] = _Exact(
+            {"initial": list(bound), "epsilon": vals.epsilon, "complete": vals.complete}
+        )
     if args.json:
         _print_json(fig)
         return status
@@ -516,7 +532,15 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         t.add_row(*row)
     con.print(t)
     if not winnable:
-        _say(con, f"[red]{NOT_WINNABLE}; not simulated.[/]")
+        reason = NOT_WINNABLE if fig["semantics"] == "sure" else NOT_ALMOST_SURELY
+        _say(con, f"[red]{reason}; not simulated.[/]")
+        if bound is not None:
+            _say(
+                con,
+                f"best probability of the task with complete information at the initial "
+                f"belief: [{bound[0]:.6f}, {bound[1]:.6f}], an upper bound of what any "
+                "observation-based controller reaches",
+            )
         _losing_lines(con, [_placement(p) for p in fig["losing_initial"]])
         if args.plot or args.gif:
             _say(con, "no plot or animation written (nothing was simulated)")
