@@ -477,6 +477,58 @@ fn adversary_step(sol: &Solution, v: &[f64], tol: f64) -> Vec<Option<u32>> {
         .collect()
 }
 
+/// One step of strategy improvement for `player` from its strategy's own values `v`: the
+/// profitable switches (a move whose successor is better by more than `tol`, to the best
+/// successor), or, where there are none, the class step.
+fn improve(
+    sol: &Solution,
+    current: &[Option<u32>],
+    v: &[f64],
+    tol: f64,
+    player: Player,
+) -> Vec<Option<u32>> {
+    let game = sol.game();
+    let g = &game.graph.graph;
+    let up = player == Player::System;
+    let better = |a: f64, b: f64| if up { a > b + tol } else { a < b - tol };
+    let mut next = current.to_vec();
+    let mut switched = false;
+    for q in 0..game.num_states() as u32 {
+        if game.owner(q) != player || g.degree(q) == 0 || game.is_doomed(q) {
+            continue;
+        }
+        if up && sol.is_winning(q) {
+            continue;
+        }
+        let Some(a) = current[q as usize] else {
+            continue;
+        };
+        let Some(now) = g.successor(q, a) else {
+            continue;
+        };
+        let best = g.out(q).fold(None, |acc: Option<(u32, f64)>, (_, b, s)| {
+            let x = v[s as usize];
+            match acc {
+                Some((_, y)) if !better(x, y) => acc,
+                _ => Some((b, x)),
+            }
+        });
+        if let Some((b, x)) = best {
+            if better(x, v[now as usize]) {
+                next[q as usize] = Some(b);
+                switched = true;
+            }
+        }
+    }
+    if switched {
+        next
+    } else if up {
+        system_step(sol, v, tol)
+    } else {
+        adversary_step(sol, v, tol)
+    }
+}
+
 fn midpoint(b: &Bounds) -> Vec<f64> {
     b.lo.iter().zip(&b.hi).map(|(l, h)| 0.5 * (l + h)).collect()
 }
@@ -531,8 +583,13 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
             .map(|(&l, &h)| 0.5 * (l + h))
             .collect();
         let from_low = midpoint(&low);
-        for v in [&from_low, &estimate] {
-            let s = system_step(sol, v, tol);
+        let from_high = midpoint(&high);
+        let candidates = [
+            improve(sol, &sigma, &from_low, tol, Player::System),
+            system_step(sol, &estimate, tol),
+            system_step(sol, &from_high, tol),
+        ];
+        for s in candidates {
             if s != sigma {
                 let b = evaluate_system(&game, &s, Some(sol), limits);
                 evaluations += 1;
@@ -548,8 +605,12 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
             break;
         }
         let from_high = midpoint(&high);
-        for v in [&from_high, &midpoint(&low), &estimate] {
-            let t = adversary_step(sol, v, tol);
+        let candidates = [
+            improve(sol, &tau, &from_high, tol, Player::Environment),
+            adversary_step(sol, &estimate, tol),
+            adversary_step(sol, &midpoint(&low), tol),
+        ];
+        for t in candidates {
             if t != tau {
                 let b = evaluate_adversary(&game, &t, Some(sol), limits);
                 evaluations += 1;
