@@ -11,7 +11,8 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from .errors import InvalidArgumentError
 from .game import Game
 from .planner import DEFAULT_SENSING_BUDGET, Planner
 from .solve import Solution, solve
+
+if TYPE_CHECKING:
+    from .gridworld.scenario import Scenario
 
 #: Step kinds of a trace's ``kind`` column, in code order (defined by the core).
 KIND_NAMES: tuple[str, ...] = tuple(_core.STEP_KINDS)
@@ -135,6 +139,45 @@ class SimulationResult:
             "waits": int(self.waits),
             "noisy_fallbacks": int(self.noisy_fallbacks),
         }
+
+    def to_html(
+        self,
+        path: str | Path | None = None,
+        *,
+        scenario: Scenario | None = None,
+        solution: Solution | None = None,
+        mode: str | None = None,
+    ) -> str:
+        """The run as one self-contained interactive HTML page (see docs/replay.md).
+
+        Needs ``record_beliefs=True``. Without ``scenario`` the page lists the belief's states
+        and the step table; with the gridworld scenario of the run it draws the grid.
+
+        Args:
+            path: An ``.html`` file to write atomically as well, or None.
+            scenario: The gridworld scenario the run's game came from (its world is drawn).
+            solution: The game's solution (recomputed if omitted: the winning overlay).
+            mode: The progress mode of the run (the scenario's by default), for the reasons.
+
+        Returns:
+            The page.
+
+        Raises:
+            InvalidArgumentError: Beliefs were not recorded, or the run is over the replay's
+                step limit (``sensynth.viewer.MAX_REPLAY_STEPS``).
+            OutputError: ``path`` cannot be written.
+        """
+        from .viewer import to_html
+
+        return to_html(self, path, scenario=scenario, solution=solution, mode=mode)
+
+    def _repr_html_(self) -> str | None:
+        """The replay in a sandboxed iframe (Jupyter); None (the plain repr) if it has none."""
+        from .viewer import MAX_REPLAY_STEPS, iframe, to_html
+
+        if self.belief_offsets is None or not 0 < self.steps <= MAX_REPLAY_STEPS:
+            return None
+        return iframe(to_html(self))
 
     def table(self) -> dict[str, np.ndarray]:
         """The trace as a dict of columns."""
