@@ -171,9 +171,11 @@ def _posteriors(sim: SimulationResult, beliefs: list[np.ndarray]) -> list[np.nda
             lo, hi = offsets[prev], offsets[prev + 1]
             counts = hi - lo
             idx = np.repeat(lo - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-            mass = np.repeat(w, counts) * prob[idx]
-            if kinds[i] == SYSTEM:
+            mass = np.repeat(w, counts)
+            if kinds[i] == SYSTEM:  # deterministic: the weight follows the action taken
                 mass = np.where(act[idx] == actions[i], mass, 0.0)
+            else:  # nature's move (``prob`` is 0 on every other transition)
+                mass = mass * prob[idx]
             succ = dst[idx]
         acc = np.zeros(len(now))
         pos = np.searchsorted(now, succ)
@@ -497,7 +499,8 @@ def _page(trace: Mapping[str, Any]) -> str:
         "base-uri 'none'; form-action 'none'"
     )
     parts = {
-        "CSP": html.escape(csp, quote=True),
+        # Only quotes ' of the policy's own grammar: escaped as text, the attribute stays "-quoted.
+        "CSP": html.escape(csp, quote=False).replace('"', "&quot;"),
         "TITLE": html.escape(title),
         "STYLE": css,
         "DATA": _script_safe(trace_json(trace)),
@@ -579,15 +582,15 @@ def check_output(path: str | Path, what: str) -> Path:
     """
     suffixes = HTML_SUFFIXES if what == "html" else TRACE_SUFFIXES
     p = Path(path)
-    if p.suffix.lower() not in suffixes:
-        kind = "the replay is an HTML page" if what == "html" else "the trace is JSON"
-        raise OutputError(f"{path!s}: {kind}; name it *{suffixes[0]}")
     try:
         st = p.stat()
     except OSError:
         st = None
     if st is not None and not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
         raise OutputError(f"{p}: not a regular file (a replay is written to a file)")
+    if p.suffix.lower() not in suffixes:
+        kind = "the replay is an HTML page" if what == "html" else "the trace is JSON"
+        raise OutputError(f"{path!s}: {kind}; name it *{suffixes[0]}")
     return check_target(p)
 
 

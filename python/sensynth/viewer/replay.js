@@ -563,7 +563,7 @@
     window.addEventListener('hashchange', function () {
       var h = fromHash();
       if (h !== null && h !== current) {
-        go(h, true);
+        go(h, h <= n - 1);  // a step past the end shows the last one, and says so
       }
     });
     var first = fromHash();
