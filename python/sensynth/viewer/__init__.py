@@ -207,6 +207,33 @@ class _Grid:
         self.order = np.argsort(keys, kind="stable")
         self.keys = keys[self.order]
         self.free = np.asarray(world.free_cells, dtype=np.int64)
+        self.delta = self._automaton_table(game)
+
+    def _automaton_table(self, game: Game) -> tuple[np.ndarray, np.ndarray] | None:
+        """δ(h, L(s)) for every automaton state h and arena state s, as (letter of s, table).
+
+        None for a game without its arena and automaton (the automaton state is then kept).
+        """
+        arena, aut = game.arena, game.automaton
+        if arena is None or aut is None:
+            return None
+        labels = np.asarray(arena.labels, dtype=bool)
+        props = list(arena.props)
+        cols = [props.index(p) for p in aut.aps if p in props]
+        bits = (labels[:, cols].astype(np.int64) << np.arange(len(cols), dtype=np.int64)).sum(1)
+        letters, letter_of = np.unique(bits, return_inverse=True)
+        names = [p for p in aut.aps if p in props]
+        table = np.array(
+            [
+                [
+                    aut.step(h, [names[i] for i in range(len(names)) if (int(b) >> i) & 1])
+                    for b in letters
+                ]
+                for h in range(aut.num_states)
+            ],
+            dtype=np.int64,
+        )
+        return letter_of.astype(np.int64), table
 
     def robot_and_wumpus(self, q: int) -> tuple[list[int], list[list[int]]]:
         _, rc, wc = self.world.decode(np.array([self.arena_state[q]]))
@@ -234,7 +261,12 @@ class _Grid:
         return {"size": int(n), "cells": xy, "weights": w}
 
     def winning(self, states: np.ndarray) -> list[list[int]] | None:
-        """Cells c such that every belief state with the robot on c lies in Win₁."""
+        """Cells c such that every belief state, the robot arriving on c, lies in Win₁.
+
+        For a belief state (s, h) the robot on c is the arena state s_c (same turn, same
+        Wumpus cells) with the automaton state δ(h, L(s_c)): the task's progress as if the
+        robot had just entered c. A pair the product never reaches is not winning.
+        """
         world = self.world
         n_free = len(self.free)
         if len(states) * n_free > MAX_OVERLAY_PAIRS:
@@ -243,7 +275,11 @@ class _Grid:
         a = self.arena_state[states]
         turn, w = a // (k * n_free), a % k
         cand = (turn[:, None] * n_free + np.arange(n_free)[None, :]) * k + w[:, None]
-        keys = cand * self.num_dba + self.dba_state[states][:, None]
+        h = np.broadcast_to(self.dba_state[states][:, None], cand.shape)
+        if self.delta is not None:
+            letter_of, table = self.delta
+            h = table[h, letter_of[cand]]
+        keys = cand * self.num_dba + h
         pos = np.searchsorted(self.keys, keys)
         found = self.keys[np.minimum(pos, len(self.keys) - 1)] == keys
         ids = self.order[np.minimum(pos, len(self.keys) - 1)]
