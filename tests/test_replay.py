@@ -209,6 +209,24 @@ def test_a_game_without_a_grid_lists_states():
     assert json.loads(embedded(page)) == viewer.build_trace(sim, solution=sol, mode="paper")
 
 
+def test_a_storm_model_lists_states_with_probabilities(tmp_path):
+    pytest.importorskip("stormpy")  # as tests/test_storm.py: CI installs it with .[test]
+    game = ss.from_storm(
+        ROOT / "tests" / "data" / "storm" / "pomdp.nm",
+        constants="PEEK=1",
+        property='Pmax=? [GF "won"]',
+    )
+    sol = ss.solve(game)
+    sim = ss.simulate(game, sol, steps=30, seed=0, record_beliefs=True)
+    doc = viewer.write_replay(sim, html=tmp_path / "storm.html", solution=sol, mode="paper")
+    assert doc["model"]["kind"] == "game" and doc["model"]["weights"] == "probability"
+    assert doc["model"]["semantics"] == "almost-sure"
+    for i, s in enumerate(doc["steps"]):
+        assert s["state"] == game.state_name(int(sim.state[i]))
+        assert abs(sum(s["belief"]["weights"]) - 1) < 1e-3
+    assert any(s["reason"].startswith("nature's move") for s in doc["steps"])
+
+
 def test_repr_html_is_a_sandboxed_srcdoc_iframe():
     sim = ss.simulate(*_game_and_solution(), steps=10, seed=0, record_beliefs=True)
     text = sim._repr_html_()
@@ -222,6 +240,18 @@ def test_repr_html_is_a_sandboxed_srcdoc_iframe():
 def _game_and_solution() -> tuple[Any, Any]:
     game = ss.load(EXAMPLES / "game.json")
     return game, ss.solve(game)
+
+
+def test_the_python_example_of_docs_replay_md_runs(tmp_path, monkeypatch):
+    text = (ROOT / "docs" / "replay.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 1
+    monkeypatch.chdir(tmp_path)
+    namespace: dict[str, Any] = {}
+    exec(compile(blocks[0], "docs/replay.md", "exec"), namespace)
+    page = (tmp_path / "run.html").read_text(encoding="utf-8")
+    assert json.loads(embedded(page)) == json.loads((tmp_path / "run.json").read_text())
+    assert namespace["page"] == page
 
 
 # --------------------------------------------------------------------------------------------

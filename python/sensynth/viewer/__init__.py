@@ -347,6 +347,7 @@ def _reason(
     support: list[str] | None,
     ranks: tuple[int, int] | None,
 ) -> str:
+    """One sentence: why the step's move was made (docs/replay.md, ``reason``)."""
     rank_text = (
         ""
         if ranks is None
@@ -371,6 +372,8 @@ def _reason(
         return "; ".join(parts)
     if move == "fallback":
         return "dead end: neither f_P nor f_S defined; a random allowed action"
+    if move == "nature":
+        return "nature's move, drawn by its probabilities"
     return "the environment's move"
 
 
@@ -429,6 +432,8 @@ def build_trace(
 
     moves = _mover(sim)
     depths = _sensing_depths(sim)
+    owner = game.owner
+    previous = [int(sim.initial_state), *sim.state.tolist()[:-1]]
     kinds, values = sim.kind.tolist(), sim.value.tolist()
     states, in_f = sim.state.tolist(), sim.in_f.tolist()
     names = sim.action_names()
@@ -454,7 +459,16 @@ def build_trace(
             "action": names[i],
             "sensor": sensor,
             "answer": None if sensor is None else bool(values[i]),
-            "reason": _reason(moves[i], src.mode, sensor, depths[i], support, ranks),
+            "reason": _reason(
+                "nature"
+                if kind == ENVIRONMENT and owner[previous[i]] == Player.RANDOM
+                else moves[i],
+                src.mode,
+                sensor,
+                depths[i],
+                support,
+                ranks,
+            ),
         }
         step |= where(int(states[i]), i + 1)
         step |= {"f_visited": visited, "f_visits": f_visits}
