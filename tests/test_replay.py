@@ -134,6 +134,7 @@ def test_the_winning_overlay_is_the_region_of_the_current_knowledge(trace60, run
 
 def test_the_page_embeds_exactly_the_trace_file(files, trace60):
     page = files["html"].read_text(encoding="utf-8")
+    assert embedded(page) == files["trace"].read_text(encoding="utf-8")  # byte for byte
     assert json.loads(embedded(page)) == trace60
     assert json.loads(files["trace"].read_text(encoding="utf-8")) == trace60
 
@@ -340,6 +341,17 @@ def _chromium() -> str:
         if found:
             return found
     pytest.fail(INSTALL, pytrace=False)
+
+
+def test_without_a_browser_the_tests_fail_with_one_line(monkeypatch, tmp_path):
+    monkeypatch.setenv("SENSYNTH_CHROMIUM", str(tmp_path / "none"))
+    with pytest.raises(pytest.fail.Exception, match=r"no such file; .*apt-get install -y chromium"):
+        _chromium()
+    monkeypatch.delenv("SENSYNTH_CHROMIUM")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(pytest.fail.Exception) as failed:
+        _chromium()
+    assert str(failed.value) == INSTALL and "\n" not in INSTALL
 
 
 @pytest.fixture(scope="module")

@@ -511,8 +511,14 @@ def build_trace(
 
 
 def trace_json(trace: Mapping[str, Any]) -> str:
-    """The trace as JSON text (what ``--trace`` writes and the page embeds)."""
-    return json.dumps(trace, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    r"""The trace as JSON text: what ``--trace`` writes and, byte for byte, what the page embeds.
+
+    ``<``, ``>``, ``&``, U+2028 and U+2029 are written as ``\u`` escapes (the same JSON
+    value), so the text can sit inside a ``<script>`` element as it is.
+    """
+    return _script_safe(
+        json.dumps(trace, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    )
 
 
 def _script_safe(text: str) -> str:
@@ -553,7 +559,7 @@ def _page(trace: Mapping[str, Any]) -> str:
         "CSP": html.escape(csp, quote=False).replace('"', "&quot;"),
         "TITLE": html.escape(title),
         "STYLE": css,
-        "DATA": _script_safe(trace_json(trace)),
+        "DATA": trace_json(trace),
         "SCRIPT": js,
     }
     # One pass over the template: a replaced part is never searched for another's marker.
