@@ -412,11 +412,10 @@ def build_trace(
     win = np.asarray(sol.win, dtype=bool)
     rank = np.asarray(sol.rank, dtype=np.int64)
     grid = None if src.world is None else _Grid(src.world, game, sol)
-    planner = None
-    if src.mode is not None:
-        from ..planner import Planner
+    from ..planner import Planner
 
-        planner = Planner(game, sol, mode=src.mode, seed=0)
+    # Only to ask f_P's support; building it checks that the solution belongs to the game.
+    planner = Planner(game, sol, mode=src.mode or "paper", seed=0)
 
     def where(q: int, b: int) -> dict[str, Any]:
         states, w = beliefs[b], weights[b]
@@ -446,7 +445,7 @@ def build_trace(
         support = None
         ranks = None
         if kind == SYSTEM and moves[i] == "progress":
-            if planner is not None:
+            if src.mode is not None:
                 support = planner.progress_support(before)
             r = rank[before]
             ranks = (int(r.min()), int(r.max())) if r.size else None
