@@ -618,6 +618,9 @@ def test_browser_a_game_without_a_grid(browser, tmp_path, shots):
         assert page.text_content("#step").startswith(f"{i} ")
         page.keyboard.press("ArrowRight")
     assert page.locator("#steps tbody tr").count() == 20
+    page.click("#steps tbody tr[data-step='5']")  # a row of the step table opens its step
+    assert page.text_content("#step").startswith("5 ")
+    assert page.get_attribute("#steps tbody tr.current", "data-step") == "5"
     page.screenshot(path=str(shots / "game.png"), full_page=True)
     w.close()
 

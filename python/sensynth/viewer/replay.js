@@ -414,6 +414,20 @@
       rows[current].classList.remove('current');
     }
     rows[i].classList.add('current');
+    keepInView(rows[i]);
+  }
+
+  // Scroll the step table (not the page) so that the current row stays visible.
+  function keepInView(row) {
+    var wrap = ui.tableWrap;
+    if (!byId('table-box').open) {
+      return;
+    }
+    var top = row.offsetTop;
+    var margin = 2 * row.offsetHeight;
+    if (top < wrap.scrollTop + margin || top > wrap.scrollTop + wrap.clientHeight - margin) {
+      wrap.scrollTop = Math.max(0, top - wrap.clientHeight / 2);
+    }
   }
 
   function go(i, keepHash) {
@@ -514,6 +528,7 @@
     ui.play = byId('play');
     ui.speed = byId('speed');
     ui.overlay = byId('overlay');
+    ui.tableWrap = byId('steps').parentNode;
     ui.slider.max = n - 1;
     info();
     if (grid) {
@@ -552,6 +567,9 @@
         pause();
         play();
       }
+    });
+    byId('table-box').addEventListener('toggle', function () {
+      keepInView(rows[current]);
     });
     ui.overlay.addEventListener('change', function () {
       if (grid) {
