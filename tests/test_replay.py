@@ -197,6 +197,68 @@ def test_random_nature_gives_probabilities():
         prev = b
 
 
+TWO_WUMPUSES = """
+name = "two"
+[grid]
+width = 6
+height = 6
+obstacles = [[2, 2]]
+[robot]
+start = [0, 0]
+[regions]
+r1 = [[0, 5]]
+r2 = [[5, 0]]
+[[wumpus]]
+region = [[3, 3], [3, 4], [4, 4], [4, 3]]
+[[wumpus]]
+region = [[1, 3], [1, 4], [2, 4], [2, 3]]
+[task]
+ltl = "GF(r1 & F r2) & G !crash"
+[run]
+steps = 40
+"""
+
+
+@pytest.fixture(scope="module")
+def two_wumpuses(tmp_path_factory) -> experiment.ExperimentResult:
+    path = tmp_path_factory.mktemp("two") / "two.toml"
+    path.write_text(TWO_WUMPUSES)
+    return experiment.run(Scenario.load(path))
+
+
+def test_two_wumpuses_and_an_obstacle(two_wumpuses):
+    doc = viewer.build_trace(two_wumpuses)
+    assert doc["model"]["grid"]["obstacles"] == [[2, 2]]
+    assert len(doc["model"]["grid"]["wumpus_regions"]) == 2
+    world, game, sim = two_wumpuses.scenario.world, two_wumpuses.game, two_wumpuses.sim
+    for i, s in enumerate(doc["steps"]):
+        _, _, wc = world.decode(np.array([game.arena_state[sim.state[i]]]))
+        assert s["wumpus"] == wc[0].tolist() and len(s["wumpus"]) == 2
+        cells = world.belief_cells(game.arena_state[sim.belief(i)])
+        assert sorted(s["belief"]["cells"]) == sorted(cells.tolist())
+        assert [2, 2] not in (s["winning"] or [])
+
+
+def test_noisy_sensors_show_membership_and_the_credible_set():
+    sc = Scenario.default(7).with_options(steps=40).with_noise(false_positive=0.05)
+    doc = viewer.build_trace(experiment.run(sc))
+    assert doc["model"]["weights"] == "membership"
+    sensing = [s for s in doc["steps"] if s["move"] == "sensing"]
+    assert sensing and all("credible set" in s["reason"] for s in sensing)
+    progress = [s for s in doc["steps"] if s["move"] == "progress"]
+    assert progress and all("chosen from" not in s["reason"] for s in progress)
+
+
+def test_limits_of_the_map_and_the_overlay(run60, monkeypatch):
+    monkeypatch.setattr(viewer, "MAX_OVERLAY_PAIRS", 1)
+    doc = viewer.build_trace(run60)
+    assert all(s["winning"] is None for s in doc["steps"])
+    monkeypatch.setattr(viewer, "MAX_GRID_CELLS", 48)  # 7 x 7 is over it: drawn as states
+    doc = viewer.build_trace(run60)
+    assert doc["model"]["kind"] == "game" and "grid" not in doc["model"]
+    assert doc["steps"][0]["belief"]["size"] == len(run60.sim.belief(0))
+
+
 def test_a_game_without_a_grid_lists_states():
     game = ss.load(EXAMPLES / "game.json")
     sol = ss.solve(game)
@@ -632,6 +694,17 @@ def test_browser_random_nature_heat_map(browser, tmp_path, shots):
     w = Watched(browser, path.as_uri() + "#step=5")
     assert_shows(dom(w.page), doc, 5)
     w.page.screenshot(path=str(shots / "random.png"), full_page=True)
+    w.close()
+
+
+def test_browser_two_wumpuses(browser, two_wumpuses, tmp_path):
+    path = tmp_path / "two.html"
+    doc = viewer.write_replay(two_wumpuses, html=path)
+    w = Watched(browser, path.as_uri())
+    for i in range(len(doc["steps"])):
+        assert_shows(dom(w.page), doc, i)
+        w.page.keyboard.press("ArrowRight")
+    assert w.page.locator("[data-role=obstacle]").get_attribute("data-cell") == "2,2"
     w.close()
 
 

@@ -346,6 +346,7 @@ def _reason(
     depth: int | None,
     support: list[str] | None,
     ranks: tuple[int, int] | None,
+    noisy: bool = False,
 ) -> str:
     """One sentence: why the step's move was made (docs/replay.md, ``reason``)."""
     rank_text = (
@@ -362,9 +363,11 @@ def _reason(
         more = "" if depth is None else f", at most {depth} sensing action"
         if depth is not None:
             more += f"{'s' if depth != 1 else ''} to go"
+        if noisy:  # docs/noisy.md: the risk-bounded rule decides on the credible set
+            return f"noisy rule: {f_p} undefined on the credible set; f_S asks {sensor}"
         return f"{f_p} undefined at the belief; f_S asks {sensor}{more}"
     if move == "progress":
-        parts = [f"{f_p} defined at the belief"]
+        parts = [f"{f_p} defined on the credible set" if noisy else f"{f_p} defined at the belief"]
         if support is not None:
             parts.append(f"chosen from {{{', '.join(support)}}}")
         if rank_text:
@@ -430,6 +433,7 @@ def build_trace(
         return {"state": game.state_name(q), "belief": _listed(game, states, w, win)}
 
     moves = _mover(sim)
+    noisy = bool(game.is_noisy)
     depths = _sensing_depths(sim)
     owner = game.owner
     previous = [int(sim.initial_state), *sim.state.tolist()[:-1]]
@@ -445,7 +449,7 @@ def build_trace(
         support = None
         ranks = None
         if kind == SYSTEM and moves[i] == "progress":
-            if src.mode is not None:
+            if src.mode is not None and not noisy:
                 support = planner.progress_support(before)
             r = rank[before]
             ranks = (int(r.min()), int(r.max())) if r.size else None
@@ -467,6 +471,7 @@ def build_trace(
                 depths[i],
                 support,
                 ranks,
+                noisy,
             ),
         }
         step |= where(int(states[i]), i + 1)
