@@ -80,7 +80,7 @@ def random_drn(rng: random.Random, n: int, mdp: bool) -> str:
     """A random MDP (or DTMC) in DRN with labels goal and bad; state 0 initial."""
     kind = "MDP" if mdp else "DTMC"
     rows = []
-    for q in range(n):
+    for _q in range(n):
         k = rng.choice([1, 1, 2, 3]) if mdp else 1
         choices = []
         for _ in range(k):
@@ -183,9 +183,7 @@ def test_thresholds_answered_with_the_value(cli):
         ('Pmin<=0 [F "pit"]', True),
     ]
     for prop, holds in cases:
-        r = cli(
-            "solve", str(DATA / "mdp.nm"), "--constants", "N=4", "--property", prop, "--json"
-        )
+        r = cli("solve", str(DATA / "mdp.nm"), "--constants", "N=4", "--property", prop, "--json")
         assert r.returncode == 0, (prop, r.stderr)
         doc = json.loads(r.stdout)
         assert doc["threshold"]["holds"] is holds, (prop, doc["threshold"])

@@ -147,6 +147,19 @@ def _gif_file(text: str) -> str:
     return _output_file(text)
 
 
+def _replay_file(what: str) -> Callable[[str], str]:
+    def parse(text: str) -> str:
+        from .viewer import check_output
+
+        try:
+            check_output(text, what)
+        except OutputError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+        return text
+
+    return parse
+
+
 # --------------------------------------------------------------------------------------------
 # Presentation.
 
@@ -401,7 +414,7 @@ def _threshold_of(args: argparse.Namespace) -> tuple[str, float] | None:
 
 
 def _threshold_verdict(args: argparse.Namespace, vals: Any) -> dict[str, Any] | None:
-    """Is the threshold of the property met at the initial states? (None: no threshold.)"""
+    """The verdict of the threshold at the initial states, or None without a threshold."""
     th = _threshold_of(args)
     if th is None or vals is None:
         return None
@@ -445,14 +458,18 @@ ROWS = [
 def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     from .gridworld import experiment
 
-    scenario = scenario.with_options(
-        steps=args.steps,
-        seed=args.seed,
-        mode=args.mode,
-        env=args.env,
-        risk=args.risk,
-        reading_budget=args.reading_budget,
-    ).with_wumpus_moves(args.wumpus_moves).with_slip(args.slip)
+    scenario = (
+        scenario.with_options(
+            steps=args.steps,
+            seed=args.seed,
+            mode=args.mode,
+            env=args.env,
+            risk=args.risk,
+            reading_budget=args.reading_budget,
+        )
+        .with_wumpus_moves(args.wumpus_moves)
+        .with_slip(args.slip)
+    )
     if (args.false_positive, args.false_negative, args.delay) != (None, None, None):
         _check_rates(args, scenario)
         scenario = scenario.with_noise(
@@ -463,6 +480,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     if scenario.steps == 0 and (args.plot or args.gif):
         option = "--plot" if args.plot else "--gif"
         raise _UsageError(f"argument {option}: the run has 0 steps; give --steps 1 or more")
+    _check_replay(args, scenario.steps)
     result = experiment.run(
         scenario,
         phase=_phase_factory(not args.json),
@@ -491,6 +509,10 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         frames = min(args.gif_steps, sim.steps)
         with _frame_progress(not args.json, frames) as progress:
             write_gif(result, args.gif, steps=frames, progress=progress)
+    if sim is not None and (args.html or args.trace):
+        from .viewer import write_replay
+
+        write_replay(result, html=args.html, trace=args.trace)
     status = 0 if winnable else EXIT_NOT_WINNABLE
     bound = None
     if not winnable:
@@ -544,6 +566,8 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         _losing_lines(con, [_placement(p) for p in fig["losing_initial"]])
         if args.plot or args.gif:
             _say(con, "no plot or animation written (nothing was simulated)")
+        if args.html or args.trace:
+            _say(con, "no replay or trace written (nothing was simulated)")
         return status
     if not paper:
         _say(con, "(the paper's figures apply only to `sensynth wumpus` with default options)")
@@ -559,7 +583,21 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
         _say(con, f"belief plot written to {args.plot}")
     if args.gif:
         _say(con, f"animation written to {args.gif}")
+    if args.html:
+        _say(con, f"replay written to {args.html}")
+    if args.trace:
+        _say(con, f"trace written to {args.trace}")
     return status
+
+
+def _check_replay(args: argparse.Namespace, steps: int) -> None:
+    """--html and --trace against the run's steps, before any work starts."""
+    from .viewer import check_replay_options
+
+    try:
+        check_replay_options(html=args.html, trace=args.trace, steps=steps)
+    except InvalidArgumentError as e:
+        raise _UsageError(str(e)) from None
 
 
 def _check_rates(args: argparse.Namespace, scenario: Any) -> None:
@@ -731,6 +769,52 @@ def _path_lines(game: Any, path: Any) -> list[str]:
     more = f" ... ({len(path.belief)} states)" if len(path.belief) > 8 else ""
     out.append(f"belief at the end: {{{names}{more}}}")
     return out
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    """A replay of any model: a scenario, a game or arena file, a Storm or Cassandra model."""
+    from .sim import simulate
+    from .viewer import write_replay
+
+    if args.html is None and args.trace is None:
+        raise _UsageError("give --html FILE.html, --trace FILE.json, or both")
+    _check_replay(args, args.steps)
+    game, sol, scenario = _load_model(args)
+    if not sol.initial_winning:
+        return _not_winnable(args, game, sol, scenario, "nothing simulated, no replay written")
+    env: Any = "uniform"
+    if scenario is not None:
+        from .gridworld.experiment import environment_for
+
+        env = environment_for(scenario, game)
+    with _phase(_phase_factory(not args.json), f"simulating {args.steps} steps"):
+        sim = simulate(
+            game,
+            sol,
+            steps=args.steps,
+            seed=args.seed,
+            mode=args.mode,
+            env=env,
+            record_beliefs=True,
+        )
+    with together():
+        doc = write_replay(
+            sim,
+            html=args.html,
+            trace=args.trace,
+            solution=sol,
+            scenario=scenario,
+            mode=args.mode,
+            name=Path(args.model).name,
+        )
+    if args.json:
+        _print_json({"initial_winning": True, "semantics": sol.semantics} | doc["summary"])
+        return 0
+    con = _console()
+    for path, what in ((args.html, "replay"), (args.trace, "trace")):
+        if path:
+            _say(con, f"{what} of {sim.steps} steps written to {path}")
+    return 0
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
@@ -1257,8 +1341,24 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
         metavar="N",
         help=_help("frames of the animation, at most the run's steps", 100, 1),
     )
+    _replay_options(p)
     _json_option(p)
     _budget_options(p)
+
+
+def _replay_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--html",
+        type=_replay_file("html"),
+        metavar="FILE.html",
+        help="write the run as one self-contained interactive page (docs/replay.md)",
+    )
+    p.add_argument(
+        "--trace",
+        type=_replay_file("trace"),
+        metavar="FILE.json",
+        help="write the run's per-step trace as JSON, the page's data (docs/replay.md)",
+    )
 
 
 def _model_options(p: argparse.ArgumentParser) -> None:
@@ -1378,6 +1478,29 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", type=_input_file, metavar="SCENARIO.toml", help="a scenario file")
     _experiment_options(r, scenario_file=True)
     r.set_defaults(func=_cmd_run)
+    rp = sub.add_parser("replay", help="simulate any model into an HTML replay or a trace", **kw)
+    rp.add_argument("model", type=_input_file, metavar="MODEL", help=MODEL_HELP)
+    _model_options(rp)
+    rp.add_argument(
+        "--steps",
+        type=_int_at_least(1),
+        default=200,
+        metavar="N",
+        help=_help("steps to simulate", 200, 1),
+    )
+    rp.add_argument(
+        "--seed", type=_int_at_least(0), default=0, metavar="N", help=_help("random seed", 0, 0)
+    )
+    rp.add_argument(
+        "--mode",
+        choices=["paper", "rank", "greedy"],
+        default="paper",
+        help=_help("progress mode", "paper"),
+    )
+    _replay_options(rp)
+    _budget_options(rp)
+    _json_option(rp)
+    rp.set_defaults(func=_cmd_replay)
     v = sub.add_parser("verify", help="verify the composite controller exactly (closed loop)", **kw)
     _verify_options(v, ["paper", "rank", "greedy", "fixed", "all"])
     v.set_defaults(func=_cmd_verify)

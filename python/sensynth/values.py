@@ -74,7 +74,7 @@ class Values:
 
     @property
     def complete(self) -> bool:
-        """Is hi − lo ≤ ε at every state? (False when a budget stopped the search.)"""
+        """Whether hi − lo ≤ ε at every state (False when a budget stopped the search)."""
         return bool(self.core.complete)
 
     @property
@@ -116,6 +116,7 @@ class Values:
                 f"time_limit={time_limit}"
             )
         if not holds:
+            assert failure is not None
             q = int(failure)
             raise SensynthError(
                 f"Values.certify(): state {self.game.state_name(q)} (id {q}): the interval "
