@@ -259,6 +259,14 @@ def _frame_progress(enabled: bool, total: int) -> Iterator[Callable[[int, int], 
         yield lambda done, _n: bar.update(task, completed=done)
 
 
+def _interval(iv: Sequence[float]) -> str:
+    """A certified interval for a table: the lower end rounded down, the upper end up."""
+    lo, hi = float(iv[0]), float(iv[1])
+    down = math.floor(lo * 1e6) / 1e6
+    up = math.ceil(hi * 1e6) / 1e6
+    return f"{down:.6f}" if down == up else f"[{down:.6f}, {up:.6f}]"
+
+
 def _cells(cells: Sequence[Sequence[int]]) -> str:
     return " ".join(f"({x}, {y})" for x, y in cells)
 
@@ -826,6 +834,9 @@ def _cmd_verify(args: argparse.Namespace) -> int:
             cells, _ = _losing_initial(game, sol, scenario)
             doc = {"initial_winning": False, "semantics": sol.semantics}
             doc |= {"losing_initial": cells, "nature": nature_of(game)}
+            # The composite controller cannot start outside Win₁: it meets the task with
+            # probability 0 there.
+            doc["probability"] = _Exact([0.0, 0.0])
             _print_json(doc | {"nature_as": VERIFY_NATURE_AS})
             return EXIT_NOT_WINNABLE
         return _not_winnable(args, game, sol, scenario, "nothing to verify")
@@ -836,8 +847,13 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         with _phase(phase, f"verifying the closed loop (mode {m})"):
             results.append(verify(game, sol, mode=m, max_configurations=args.max_configurations))
     if args.json:
-        head = {"initial_winning": True, "semantics": sol.semantics}
-        docs = [head | r.to_dict() for r in results]
+        head: dict[str, Any] = {"initial_winning": True, "semantics": sol.semantics}
+        docs = []
+        for r in results:
+            d = head | r.to_dict()
+            p = d["probability"]
+            d["probability"] = None if p is None else _Exact([float(x) for x in p])
+            docs.append(d)
         _print_json(docs[0] if len(docs) == 1 else {"modes": docs})
         return 0
     from rich.table import Table
@@ -847,7 +863,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     if game.has_random:
         _say(con, "random states move by chance: almost sure over nature and the controller")
     t = Table()
-    for col in ("mode", "configurations", "beliefs", "complete", "dead-end free", "almost sure"):
+    cols = ("mode", "configurations", "beliefs", "complete", "dead-end free", "almost sure")
+    for col in (*cols, "probability"):
         t.add_column(col)
     for r in results:
         t.add_row(
@@ -857,6 +874,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
             _fmt(r.complete),
             _fmt(r.dead_end_free),
             _fmt(r.almost_sure),
+            "—" if r.probability is None else _interval(r.probability),
         )
     con.print(t)
     for r in results:

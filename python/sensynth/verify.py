@@ -94,6 +94,12 @@ class Verification:
     loop_configurations: list[tuple[int, list[int]]] = field(default_factory=list)
     nature: str = "none"
     nature_as: dict[str, str] = field(default_factory=lambda: dict(VERIFY_NATURE_AS))
+    #: Sound bounds [lo, hi] (width ≤ 1e-9) on the probability that the task holds in the
+    #: closed loop: nature and the controller's coins by their probabilities, the worst case
+    #: over the environment and the initial states; a dead end counts as a failure, an
+    #: initial belief outside Win₁ as 0. None when the exploration is incomplete.
+    #: ``almost_sure`` is the case probability = 1.
+    probability: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
@@ -160,6 +166,7 @@ def _verification(game: Game, raw: dict[str, Any]) -> Verification:
         losing_loop=_path(game, raw["losing_loop"]),
         loop_configurations=[(int(q), [int(x) for x in b]) for q, b in raw["loop_configurations"]],
         nature=nature_of(game),
+        probability=None if raw["probability"] is None else tuple(raw["probability"]),
     )
 
 

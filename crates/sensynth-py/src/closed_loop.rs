@@ -59,6 +59,7 @@ pub(crate) fn verification_dict<'py>(
     d.set_item("dead_end_free", v.dead_end_free)?;
     d.set_item("dead_ends", v.dead_ends)?;
     d.set_item("almost_sure", v.almost_sure)?;
+    d.set_item("probability", v.probability)?;
     let paths = [
         ("counterexample", &v.counterexample),
         ("losing_loop", &v.losing_loop),

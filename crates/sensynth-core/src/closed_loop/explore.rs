@@ -44,6 +44,9 @@ pub struct ClosedLoop {
     pub parent: Vec<Option<(u32, Step)>>,
     /// Successor configurations.
     pub succ: Vec<Vec<u32>>,
+    /// The probability of every successor of a random configuration (the controller's
+    /// uniform randomisation, or nature's probabilities), parallel to `succ`.
+    pub prob: Vec<Vec<f64>>,
     /// Was every reachable configuration explored (within the budget)?
     pub complete: bool,
     /// Initial states whose initial belief leaves Win₁ (not explored).
@@ -117,13 +120,14 @@ impl ClosedLoop {
         self.dead_end.push(false);
         self.parent.push(parent);
         self.succ.push(Vec::new());
+        self.prob.push(Vec::new());
         queue.push_back(id);
         Some(id)
     }
 }
 
-/// (next true state, next belief, the step taken) of one branch.
-type Branch = (u32, Belief, Step);
+/// (next true state, next belief, the step taken, its probability) of one branch.
+type Branch = (u32, Belief, Step, f64);
 
 fn step(kind: StepKind, id: u32, value: Option<bool>, game: &Game, state: u32) -> Step {
     Step {
@@ -148,7 +152,7 @@ fn system_branches(
             let v = game.sensors.is_true(*sensor as usize, q);
             let b2 = b.revise(game, *sensor as usize, v)?;
             let st = step(StepKind::Sensing, *sensor, Some(v), game, q);
-            return Ok((Kind::Deterministic, false, vec![(q, b2, st)]));
+            return Ok((Kind::Deterministic, false, vec![(q, b2, st, 1.0)]));
         }
         Choice::Stuck { .. } => return Ok((Kind::Loss, true, Vec::new())),
         Choice::Progress(actions) => (actions, false),
@@ -161,8 +165,11 @@ fn system_branches(
             continue;
         };
         let b2 = b.after_action(game, a, game.graph.obs[q2 as usize])?;
-        out.push((q2, b2, step(StepKind::System, a, None, game, q2)));
+        out.push((q2, b2, step(StepKind::System, a, None, game, q2), 0.0));
     }
+    // f_P (and the fallback) picks uniformly among the actions.
+    let p = 1.0 / out.len().max(1) as f64;
+    out.iter_mut().for_each(|br| br.3 = p);
     Ok((Kind::Random, dead_end, out))
 }
 
@@ -183,6 +190,7 @@ fn environment_branches(game: &Game, q: u32, b: &Belief) -> Result<(Kind, Vec<Br
             q2,
             b2,
             step(StepKind::Environment, g.action(e), None, game, q2),
+            game.probability(q, e),
         ));
     }
     let kind = if game.owner(q) == Player::Random {
@@ -206,6 +214,7 @@ pub fn explore(controller: &mut Controller, max_configurations: u64) -> Result<C
         dead_end: vec![],
         parent: vec![],
         succ: vec![],
+        prob: vec![],
         complete: true,
         losing_initial: vec![],
         index: FxHashMap::default(),
@@ -245,9 +254,10 @@ pub fn explore(controller: &mut Controller, max_configurations: u64) -> Result<C
             }
         };
         cl.kind[c as usize] = kind;
-        for (q2, b2, st) in branches {
+        for (q2, b2, st, p) in branches {
             if let Some(id) = cl.intern(q2, b2, Some((c, st)), max_configurations, &mut queue) {
                 cl.succ[c as usize].push(id);
+                cl.prob[c as usize].push(p);
             }
         }
     }

@@ -96,6 +96,65 @@ pub struct Verification {
     pub losing_loop: Option<Path>,
     /// Some configurations (true state, belief) of that end component.
     pub loop_configurations: Vec<(u32, Vec<u32>)>,
+    /// Sound bounds on the probability that the task holds, the worst case over the
+    /// environment and over the initial states, random nature and the controller's coins
+    /// by their probabilities; a dead end counts as a failure, an initial state whose belief
+    /// leaves Win₁ as 0 (the controller cannot start). None when incomplete.
+    pub probability: Option<(f64, f64)>,
+}
+
+/// Width of the intervals of [`Verification::probability`].
+pub const PROBABILITY_EPSILON: f64 = 1e-9;
+
+/// Sound bounds on the probability that F is visited infinitely often in an explored closed
+/// loop, worst case over the environment and the initial configurations (see
+/// [`Verification::probability`]).
+fn closed_loop_probability(ex: &Explored<'_>, accepting: &StateSet) -> Option<(f64, f64)> {
+    use crate::solve::mdp::{self, ExplicitModel, Limits, Role};
+    if !ex.complete {
+        return None;
+    }
+    if !ex.losing_initial.is_empty() {
+        return Some((0.0, 0.0));
+    }
+    let n = ex.kind.len();
+    let mut m = ExplicitModel {
+        offsets: Vec::with_capacity(n + 1),
+        ..Default::default()
+    };
+    m.offsets.push(0);
+    for c in 0..n {
+        m.dst.extend_from_slice(&ex.succ[c]);
+        if ex.prob[c].len() == ex.succ[c].len() {
+            m.prob.extend_from_slice(&ex.prob[c]);
+        } else {
+            m.prob.extend(std::iter::repeat_n(0.0, ex.succ[c].len()));
+        }
+        m.offsets.push(m.dst.len());
+    }
+    // The adversary maximises the co-Büchi objective (stay out of F from some point on).
+    let role: Vec<Role> = (0..n)
+        .map(|c| match ex.kind[c] {
+            _ if ex.dead_end[c] => Role::Win,
+            Kind::Loss => Role::Win,
+            Kind::Win => Role::Lose,
+            Kind::Adversarial => Role::Choose,
+            Kind::Random | Kind::Deterministic => Role::Chance,
+        })
+        .collect();
+    let stay: Vec<bool> = (0..n)
+        .map(|c| !accepting.contains(ex.state[c] as usize))
+        .collect();
+    let limits = Limits {
+        epsilon: PROBABILITY_EPSILON,
+        deadline: None,
+    };
+    let co = mdp::max_cobuchi(&m, &role, &stay, limits);
+    let initial = (0..n).filter(|&c| ex.parent[c].is_none());
+    let (lo, hi) = initial.fold((1.0f64, 1.0f64), |(lo, hi), c| {
+        (lo.min(1.0 - co.hi[c]), hi.min(1.0 - co.lo[c]))
+    });
+    Some((lo.max(0.0), hi.min(1.0)))
 }
 
 /// The path from an initial configuration to `target` along first-discovery edges (`parent`),
@@ -128,6 +187,8 @@ pub(crate) struct Explored<'a> {
     pub state: &'a [u32],
     pub kind: &'a [Kind],
     pub succ: &'a [Vec<u32>],
+    /// Probability of every successor of a random configuration (parallel to `succ`).
+    pub prob: &'a [Vec<f64>],
     pub parent: &'a [Option<(u32, Step)>],
     pub dead_end: &'a [bool],
     pub complete: bool,
@@ -166,6 +227,7 @@ pub(crate) fn verdict(
 ) -> Verification {
     let path_to = |c: u32| path_along(ex.parent, ex.state, c, belief_of(c));
     let dead_ends = ex.dead_end.iter().filter(|&&d| d).count() as u64;
+    let probability = closed_loop_probability(&ex, accepting);
     // Breadth-first order: the first dead end has the fewest steps.
     let counterexample = ex
         .dead_end
@@ -199,6 +261,7 @@ pub(crate) fn verdict(
         counterexample,
         losing_loop,
         loop_configurations,
+        probability,
     }
 }
 
@@ -208,6 +271,7 @@ fn composite_verdict(cl: &ClosedLoop, sol: &Solution, mode: ProgressMode) -> Ver
         state: &cl.state,
         kind: &cl.kind,
         succ: &cl.succ,
+        prob: &cl.prob,
         parent: &cl.parent,
         dead_end: &cl.dead_end,
         complete: cl.complete,

@@ -142,6 +142,7 @@ struct Explored {
     stuck: Vec<bool>,
     parent: Vec<Option<(u32, Step)>>,
     succ: Vec<Vec<u32>>,
+    prob: Vec<Vec<f64>>,
     complete: bool,
     losing_initial: Vec<u32>,
 }
@@ -156,6 +157,7 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
         stuck: vec![],
         parent: vec![],
         succ: vec![],
+        prob: vec![],
         complete: true,
         losing_initial: vec![],
     };
@@ -188,6 +190,7 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
         ex.stuck.push(false);
         ex.parent.push(parent);
         ex.succ.push(Vec::new());
+        ex.prob.push(Vec::new());
         queue.push_back(id);
         Some(id)
     };
@@ -205,6 +208,7 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
         let q = ex.state[c as usize];
         let m = ex.memories[ex.memory[c as usize] as usize].clone();
         let mut branches: Vec<(u32, Memory, Step)> = Vec::new();
+        let mut probs: Vec<f64> = Vec::new();
         let kind = match game.owner(q) {
             Player::Environment | Player::Random if game.is_doomed(q) => Kind::Loss,
             Player::Environment if game.graph.graph.degree(q) == 0 => Kind::Win,
@@ -218,6 +222,7 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
                         m2,
                         step(&game, StepKind::Environment, g.action(e), None, q2),
                     ));
+                    probs.push(game.probability(q, e));
                 }
                 // Nature's branches are chance: an end component keeps them all.
                 if who == Player::Random {
@@ -233,17 +238,21 @@ fn explore(strategy: ExactStrategy<'_>, max_configurations: u64) -> Result<Explo
                     ex.stuck[c as usize] = true;
                     Kind::Loss
                 } else {
+                    // The controller picks uniformly among its choices.
+                    let p = 1.0 / choices.len() as f64;
                     for mv in choices {
                         branches.push(strategy.system_move(q, &m, mv)?);
+                        probs.push(p);
                     }
                     Kind::Random
                 }
             }
         };
         ex.kind[c as usize] = kind;
-        for (q2, m2, st) in branches {
+        for ((q2, m2, st), p) in branches.into_iter().zip(probs) {
             if let Some(id) = intern(&mut ex, q2, m2, Some((c, st)), &mut queue) {
                 ex.succ[c as usize].push(id);
+                ex.prob[c as usize].push(p);
             }
         }
     }
@@ -264,6 +273,7 @@ pub fn verify_exact(strategy: ExactStrategy<'_>, max_configurations: u64) -> Res
         state: &ex.state,
         kind: &ex.kind,
         succ: &ex.succ,
+        prob: &ex.prob,
         parent: &ex.parent,
         dead_end: &ex.stuck,
         complete: ex.complete,
