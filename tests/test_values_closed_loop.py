@@ -8,10 +8,10 @@ import random
 
 import numpy as np
 import pytest
-from test_storm import random_game
 
 import sensynth as ss
 from sensynth.closed_loop_export import export_closed_loop_drn
+from test_storm import random_game
 
 
 @pytest.fixture(scope="module")
