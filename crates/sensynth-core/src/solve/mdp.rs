@@ -243,8 +243,10 @@ pub fn max_reach<M: Model + ?Sized>(
     limits: Limits,
 ) -> Bounds {
     let n = m.num_states();
+    let mut phases = crate::timing::Phases::start("reach");
     let alive: Vec<bool> = target.iter().map(|&t| !t).collect();
     let comps = components(m, role, &alive);
+    phases.done("components");
     // Which components reach the target: sinks first, so every successor outside a
     // component is decided when it is read.
     let mut reach = vec![false; n];
@@ -265,6 +267,7 @@ pub fn max_reach<M: Model + ?Sized>(
     }
     let maybe: Vec<bool> = (0..n).map(|q| reach[q] && !target[q]).collect();
     let (mec, num_mecs) = end_components(m, role, maybe.clone());
+    phases.done("end components");
     let mut lo: Vec<f64> = target.iter().map(|&t| if t { 1.0 } else { 0.0 }).collect();
     let mut hi: Vec<f64> = (0..n)
         .map(|q| if target[q] || maybe[q] { 1.0 } else { 0.0 })
@@ -374,6 +377,7 @@ pub fn max_reach<M: Model + ?Sized>(
             }
         }
     }
+    phases.done("interval iteration");
     let bounds = Bounds {
         lo,
         hi,
@@ -391,7 +395,9 @@ pub fn max_buchi<M: Model + ?Sized>(m: &M, role: &[Role], hit: &[bool], limits: 
         .iter()
         .map(|r| !matches!(r, Role::Win | Role::Lose))
         .collect();
+    let mut phases = crate::timing::Phases::start("buchi");
     let (mec, num) = end_components(m, role, alive);
+    phases.done("end components");
     let mut accepting = vec![false; num];
     for q in 0..mec.len() {
         if mec[q] != NONE && hit[q] {
@@ -417,7 +423,9 @@ pub fn max_cobuchi<M: Model + ?Sized>(
         .zip(stay)
         .map(|(r, &s)| s && !matches!(r, Role::Win | Role::Lose))
         .collect();
+    let mut phases = crate::timing::Phases::start("co-buchi");
     let (mec, _) = end_components(m, role, alive);
+    phases.done("end components");
     let target: Vec<bool> = (0..mec.len())
         .map(|q| role[q] == Role::Win || mec[q] != NONE)
         .collect();

@@ -194,7 +194,9 @@ pub fn evaluate_system(
     shortcut: Option<&Solution>,
     limits: Limits,
 ) -> Bounds {
+    let mut phases = crate::timing::Phases::start("evaluate σ");
     let role = roles(game, Player::System, sigma, shortcut);
+    phases.done("roles");
     let stay: Vec<bool> = (0..game.num_states())
         .map(|q| !game.accepting.contains(q))
         .collect();
@@ -214,7 +216,9 @@ pub fn evaluate_adversary(
     shortcut: Option<&Solution>,
     limits: Limits,
 ) -> Bounds {
+    let mut phases = crate::timing::Phases::start("evaluate τ");
     let role = roles(game, Player::Environment, tau, shortcut);
+    phases.done("roles");
     let hit: Vec<bool> = (0..game.num_states())
         .map(|q| game.accepting.contains(q))
         .collect();
@@ -558,7 +562,9 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
     let start: Vec<f64> = (0..n as u32)
         .map(|q| if sol.is_winning(q) { 1.0 } else { 0.0 })
         .collect();
+    let mut phases = crate::timing::Phases::start("values");
     let mut sigma = system_step(sol, &start, tol);
+    phases.done("system step");
     let mut low = evaluate_system(&game, &sigma, Some(sol), limits);
     evaluations += 1;
     let mut tau = adversary_step(sol, &midpoint(&low), tol);
@@ -571,47 +577,66 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
             .map(|(l, h)| h - l)
             .fold(0.0, f64::max)
     };
+    // Without an adversary to choose (outside Win₁), val(τ) is the MDP's value itself: the
+    // upper bounds are final and the system's best guide.
+    let g = &game.graph.graph;
+    let adversary_chooses = (0..n as u32).any(|q| {
+        game.owner(q) == Player::Environment
+            && g.degree(q) > 0
+            && !sol.is_winning(q)
+            && !game.is_doomed(q)
+    });
     let mut rounds = 0u32;
     while gap(&low, &high) > eps && rounds < opts.max_iterations && !timed_out() {
         rounds += 1;
         let mut changed = false;
-        // Both sides improve from the best estimate so far.
-        let estimate: Vec<f64> = low
-            .lo
-            .iter()
-            .zip(&high.hi)
-            .map(|(&l, &h)| 0.5 * (l + h))
-            .collect();
-        let from_low = midpoint(&low);
-        let from_high = midpoint(&high);
-        let candidates = [
-            improve(sol, &sigma, &from_low, tol, Player::System),
-            system_step(sol, &estimate, tol),
-            system_step(sol, &from_high, tol),
-        ];
-        for s in candidates {
-            if s != sigma {
-                let b = evaluate_system(&game, &s, Some(sol), limits);
-                evaluations += 1;
-                if no_worse(&b.lo, &low.lo, tol / 4.0, true) && b.lo != low.lo {
-                    sigma = s;
-                    low = b;
-                    changed = true;
-                    break;
-                }
+        // Both sides improve from their own values (strategy iteration), else from the best
+        // estimate so far, else from the other side's bounds; candidates are made lazily.
+        let estimate = |low: &Bounds, high: &Bounds| -> Vec<f64> {
+            low.lo
+                .iter()
+                .zip(&high.hi)
+                .map(|(&l, &h)| 0.5 * (l + h))
+                .collect()
+        };
+        let order: [u8; 3] = if adversary_chooses {
+            [0, 1, 2]
+        } else {
+            [2, 0, 1]
+        };
+        for k in order {
+            let s = match k {
+                0 => improve(sol, &sigma, &midpoint(&low), tol, Player::System),
+                1 => system_step(sol, &estimate(&low, &high), tol),
+                _ => system_step(sol, &midpoint(&high), tol),
+            };
+            phases.done("system step");
+            if s == sigma {
+                continue;
+            }
+            let b = evaluate_system(&game, &s, Some(sol), limits);
+            evaluations += 1;
+            if no_worse(&b.lo, &low.lo, tol / 4.0, true) && b.lo != low.lo {
+                sigma = s;
+                low = b;
+                changed = true;
+                break;
             }
         }
         if gap(&low, &high) <= eps || timed_out() {
             break;
         }
-        let from_high = midpoint(&high);
-        let candidates = [
-            improve(sol, &tau, &from_high, tol, Player::Environment),
-            adversary_step(sol, &estimate, tol),
-            adversary_step(sol, &midpoint(&low), tol),
-        ];
-        for t in candidates {
-            if t != tau {
+        if adversary_chooses {
+            for k in 0..3u8 {
+                let t = match k {
+                    0 => improve(sol, &tau, &midpoint(&high), tol, Player::Environment),
+                    1 => adversary_step(sol, &estimate(&low, &high), tol),
+                    _ => adversary_step(sol, &midpoint(&low), tol),
+                };
+                phases.done("adversary step");
+                if t == tau {
+                    continue;
+                }
                 let b = evaluate_adversary(&game, &t, Some(sol), limits);
                 evaluations += 1;
                 if no_worse(&b.hi, &high.hi, tol / 4.0, false) && b.hi != high.hi {
@@ -628,7 +653,6 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
     }
     let complete = gap(&low, &high) <= eps;
     // The adversary's strategy inside Win₁ is arbitrary (every move stays there): its first.
-    let g = &game.graph.graph;
     for q in 0..n as u32 {
         if tau[q as usize].is_none() && game.owner(q) == Player::Environment && g.degree(q) > 0 {
             tau[q as usize] = g.out(q).next().map(|(_, a, _)| a);
