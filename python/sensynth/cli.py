@@ -495,62 +495,59 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
-#: The field's model files: read through stormpy (PRISM, JANI, DRN) or natively (Cassandra).
-STORM_SUFFIXES = (".nm", ".prism", ".jani", ".drn")
-POMDP_SUFFIXES = (".pomdp",)
+#: The command line's flag of each option of :func:`sensynth.io.load_model`.
+MODEL_FLAGS = {
+    "constants": "argument --constants",
+    "property": "argument --property",
+    "select": "argument --property",
+    "sensors": "argument --sensor",
+    "targets": "argument --target",
+    "target_observations": "argument --target-observation",
+    "avoid": "argument --avoid",
+    "avoid_observations": "argument --avoid-observation",
+}
 
 
-def _is_model_file(path: str) -> bool:
-    return Path(path).suffix.lower() in STORM_SUFFIXES + POMDP_SUFFIXES
+def _model_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The model options given on the command line, as :func:`sensynth.io.load_model` takes them."""
+    prop = getattr(args, "property", None)
+    text, select = (None, None) if not prop else (prop[0], prop[1] if len(prop) > 1 else None)
+    return {
+        "constants": getattr(args, "constants", None),
+        "property": text,
+        "select": select,
+        "sensors": list(getattr(args, "sensor", None) or []),
+        "targets": list(getattr(args, "target", None) or []),
+        "target_observations": list(getattr(args, "target_observation", None) or []),
+        "avoid": list(getattr(args, "avoid", None) or []),
+        "avoid_observations": list(getattr(args, "avoid_observation", None) or []),
+    }
 
 
 def _check_model_options(args: argparse.Namespace, path: str) -> None:
-    """--constants, --property and --sensor belong to the field's model files."""
-    if _is_model_file(path):
-        return
-    for flag, value in (
-        ("--constants", getattr(args, "constants", None)),
-        ("--property", getattr(args, "property", None)),
-        ("--sensor", getattr(args, "sensor", None)),
-    ):
-        if value:
-            raise _UsageError(
-                f"argument {flag}: only for model files "
-                f"({', '.join(STORM_SUFFIXES + POMDP_SUFFIXES)}), not {path}"
-            )
+    """Each model option belongs to some formats: given for another file, it is refused."""
+    from .io import check_options
+
+    kw = _model_kwargs(args)
+    given = {k: v is not None and v != [] and v != "" for k, v in kw.items()}
+    try:
+        check_options(path, given, MODEL_FLAGS)
+    except SensynthError as e:
+        raise _UsageError(str(e)) from None
 
 
 def _load_game(args: argparse.Namespace, path: str) -> Any:
-    """The game of a game or arena file (.json) or of a model file.
+    """The game of any model file (:func:`sensynth.io.load_model`: one dispatch by suffix).
 
-    PRISM, JANI and DRN are read through stormpy, Cassandra .pomdp natively, with the
-    command's budgets and model options.
+    Game and arena files (.json), scenarios (.toml), PRISM, JANI and DRN through stormpy,
+    Cassandra .pomdp natively, with the command's budgets and model options.
     """
-    from .io import load
+    from .io import load_model
 
     _check_model_options(args, path)
-    suffix = Path(path).suffix.lower()
-    sensors = list(getattr(args, "sensor", None) or [])
-    if suffix in STORM_SUFFIXES:
-        from .storm import from_storm
-
-        return from_storm(
-            path,
-            constants=getattr(args, "constants", None),
-            property=getattr(args, "property", None),
-            sensors=sensors,
-            max_states=args.max_states,
-        )
-    if suffix in POMDP_SUFFIXES:
-        from .pomdp_file import read_pomdp
-
-        return read_pomdp(
-            path,
-            property=getattr(args, "property", None),
-            sensors=sensors,
-            max_states=args.max_states,
-        )
-    return load(path, max_states=args.max_states, max_memory=_memory(args))
+    return load_model(
+        path, **_model_kwargs(args), max_states=args.max_states, max_memory=_memory(args)
+    )
 
 
 def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
@@ -560,9 +557,11 @@ def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """
     from .solve import solve
 
+    from .io import format_of
+
     path = args.model
     with _phase(_phase_factory(not args.json), "building and solving the game"):
-        if path.endswith(".toml"):
+        if format_of(path) == "scenario":
             from .gridworld import Scenario
 
             _check_model_options(args, path)
@@ -1142,9 +1141,13 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--property",
-        metavar="PROP",
+        nargs="+",
+        action=_PropertyAction,
+        metavar=("PROP", "NAME"),
         help='the qualitative property, in Storm\'s syntax (Pmax=? [ "notbad" U "goal" ], '
-        'P>=1 [ GF "a" ]); default: the file\'s first property',
+        "Pmax=? [ F correct=1 ]), or a property file (drone.props: ';'-separated, // "
+        "comments, \"name\": ...); then NAME, a property's name or index (0 is the first), "
+        "picks one of several, as Storm's --prop does; default: the JANI file's only property",
     )
     p.add_argument(
         "--sensor",
@@ -1152,6 +1155,35 @@ def _model_options(p: argparse.ArgumentParser) -> None:
         metavar="LABEL",
         help="a sensing action revealing whether LABEL holds (repeatable)",
     )
+    for flag, what in (
+        ("--target", "a target state of a Cassandra file (name or number; repeatable)"),
+        ("--target-observation", "a target observation of a Cassandra file (repeatable)"),
+        ("--avoid", "a state to avoid of a Cassandra file (repeatable)"),
+        ("--avoid-observation", "an observation to avoid of a Cassandra file (repeatable)"),
+    ):
+        p.add_argument(
+            flag,
+            action="append",
+            metavar="OBS" if "observation" in flag else "STATE",
+            help=what + ', added to the file\'s own lines; labels "target" and "avoid"',
+        )
+
+
+class _PropertyAction(argparse.Action):
+    """``--property PROP [NAME]``: at most two values."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if len(values) > 2:
+            raise argparse.ArgumentError(
+                self, f"expected a property (or property file) and at most a name, got {values}"
+            )
+        setattr(namespace, self.dest, list(values))
 
 
 def _budget_options(p: argparse.ArgumentParser) -> None:
@@ -1170,8 +1202,8 @@ def _budget_options(p: argparse.ArgumentParser) -> None:
 
 
 MODEL_HELP = (
-    "a scenario (.toml), a game or arena file (.json), or a model file: PRISM (.nm, .prism), "
-    "JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)"
+    "a scenario (.toml), a game or arena file (.json), or a model file: PRISM (.nm, .pm, "
+    ".prism, ...), JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)"
 )
 
 
@@ -1211,8 +1243,8 @@ def build_parser() -> argparse.ArgumentParser:
         "file",
         type=_input_file,
         metavar="GAME.json",
-        help="a game or arena file (.json), or a model file: PRISM (.nm, .prism), JANI "
-        "(.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)",
+        help="a game or arena file (.json), or a model file: PRISM (.nm, .pm, .prism, ...), "
+        "JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)",
     )
     _model_options(s)
     s.add_argument(

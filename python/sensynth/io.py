@@ -818,6 +818,157 @@ def load(path: str | Path, *, max_states: int | None = None, max_memory: int | N
     return game
 
 
+# -- every model file, by suffix --------------------------------------------------------------
+
+#: The model files sensynth reads, by suffix: the one list that every reader and the command
+#: line dispatch on (a suffix means the same format everywhere). PRISM's own suffixes
+#: (``.pm`` DTMC, ``.nm`` MDP, ``.sm`` CTMC, ``.ma`` Markov automaton, ``.prism`` any) all go
+#: to the PRISM reader, which then says which model types it supports.
+MODEL_FORMATS: dict[str, str] = {
+    ".json": "json",
+    ".toml": "scenario",
+    ".nm": "prism",
+    ".pm": "prism",
+    ".sm": "prism",
+    ".ma": "prism",
+    ".smg": "prism",
+    ".prism": "prism",
+    ".jani": "jani",
+    ".drn": "drn",
+    ".pomdp": "cassandra",
+}
+#: The formats read through stormpy.
+STORM_FORMATS = ("prism", "jani", "drn")
+#: The formats of the field's model files (the options ``constants``, ``property``,
+#: ``sensors`` apply to them only).
+FIELD_FORMATS = (*STORM_FORMATS, "cassandra")
+
+
+def format_of(path: str | Path) -> str:
+    """The format of a model file by its suffix (:data:`MODEL_FORMATS`); ``"json"`` otherwise.
+
+    A file with another suffix is read as a sensynth JSON game or arena file, as before.
+    """
+    return MODEL_FORMATS.get(Path(path).suffix.lower(), "json")
+
+
+def suffixes_of(*formats: str) -> list[str]:
+    """The suffixes of ``formats``, in :data:`MODEL_FORMATS` order (for messages)."""
+    return [s for s, f in MODEL_FORMATS.items() if f in formats]
+
+
+#: The options of :func:`load_model` that only some formats take, and those formats.
+OPTION_FORMATS: dict[str, tuple[str, ...]] = {
+    "constants": ("prism", "jani"),
+    "property": FIELD_FORMATS,
+    "select": FIELD_FORMATS,
+    "sensors": FIELD_FORMATS,
+    "targets": ("cassandra",),
+    "target_observations": ("cassandra",),
+    "avoid": ("cassandra",),
+    "avoid_observations": ("cassandra",),
+}
+
+
+def check_options(
+    path: str | Path, given: dict[str, bool], names: dict[str, str] | None = None
+) -> None:
+    """Refuse an option given for a file whose format has no use for it (never ignore it).
+
+    Args:
+        path: The model file.
+        given: Option (a key of :data:`OPTION_FORMATS`) -> was it given?
+        names: How to name each option in the message (the command line's flags).
+
+    Raises:
+        InvalidArgumentError: The first option given that the format does not take.
+    """
+    fmt = format_of(path)
+    for option, is_given in given.items():
+        formats = OPTION_FORMATS[option]
+        if is_given and fmt not in formats:
+            name = (names or {}).get(option, option)
+            raise InvalidArgumentError(
+                f"{name}: only for {', '.join(suffixes_of(*formats))} files, not {path} "
+                f"(a {fmt} file)"
+            )
+
+
+def load_model(
+    path: str | Path,
+    *,
+    constants: Any = None,
+    property: Any = None,  # noqa: A002 - from_storm's name
+    select: str | int | None = None,
+    sensors: Sequence[str] = (),
+    targets: Sequence[Any] = (),
+    target_observations: Sequence[Any] = (),
+    avoid: Sequence[Any] = (),
+    avoid_observations: Sequence[Any] = (),
+    max_states: int | None = None,
+    max_memory: int | None = None,
+) -> Game:
+    """The game of any model file, dispatched by its suffix (:func:`format_of`).
+
+    JSON game and arena files go to :func:`load`, scenarios to
+    :meth:`sensynth.gridworld.Scenario.load`, PRISM, JANI and DRN to
+    :func:`sensynth.from_storm`, Cassandra files to :func:`sensynth.read_pomdp`. An option
+    that the file's format has no use for is refused, never ignored.
+
+    Raises:
+        InvalidArgumentError: An option the format does not take (named, with the formats
+            that take it).
+        FormatError, ModelError, SpecError, BudgetError: As the format's reader raises them.
+    """
+    check_options(
+        path,
+        {
+            "constants": constants not in (None, "", {}),
+            "property": property is not None,
+            "select": select is not None,
+            "sensors": bool(sensors),
+            "targets": bool(targets),
+            "target_observations": bool(target_observations),
+            "avoid": bool(avoid),
+            "avoid_observations": bool(avoid_observations),
+        },
+    )
+    fmt = format_of(path)
+    if fmt in STORM_FORMATS:
+        from .storm import from_storm
+
+        return from_storm(
+            path,
+            constants=constants,
+            property=property,
+            select=select,
+            sensors=sensors,
+            max_states=max_states,
+            max_memory=max_memory,
+        )
+    if fmt == "cassandra":
+        from .pomdp_file import read_pomdp
+
+        return read_pomdp(
+            path,
+            property=property,
+            select=select,
+            targets=targets,
+            target_observations=target_observations,
+            avoid=avoid,
+            avoid_observations=avoid_observations,
+            sensors=sensors,
+            max_states=max_states,
+            max_memory=max_memory,
+        )
+    if fmt == "scenario":
+        from .gridworld import Scenario
+
+        game: Game = Scenario.load(path).game(max_states=max_states, max_memory=max_memory)
+        return game
+    return load(path, max_states=max_states, max_memory=max_memory)
+
+
 # -- writing --------------------------------------------------------------------------------------
 
 
@@ -910,4 +1061,15 @@ def save(game: Game, path: str | Path) -> None:
     write_json(game_to_dict(game), path)
 
 
-__all__ = ["find_line", "game_to_dict", "load", "load_arena", "save", "write_json", "write_text"]
+__all__ = [
+    "MODEL_FORMATS",
+    "find_line",
+    "format_of",
+    "game_to_dict",
+    "load",
+    "load_arena",
+    "load_model",
+    "save",
+    "write_json",
+    "write_text",
+]

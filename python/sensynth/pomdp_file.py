@@ -45,12 +45,27 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FormatError, SpecError
+from .errors import BudgetError, FormatError, SpecError
 from .game import Game
-from .storm import ExplicitModel, StormProperty, game_of_model, parse_property
+from .storm import (
+    ExplicitModel,
+    StormProperty,
+    _property_of,
+    _size,
+    game_of_model,
+    physical_memory_budget,
+)
 
-#: Tolerance on the sum of a probability row.
-TOLERANCE = 1e-6
+#: Tolerance on the sum of a probability row: 1e-5, as pomdp-solve's own parser accepts
+#: (several of the field's files, written with 5 or 6 decimals, are off by a few 1e-6). A row
+#: within it is scaled to sum to 1 exactly.
+TOLERANCE = 1e-5
+#: Bytes that one state, action or observation of a file takes while it is read (names,
+#: the start distribution, the rows), for the memory budget checked before allocating.
+BYTES_PER_NAME = 120
+#: Ids are unsigned 32-bit integers in the core.
+MAX_COUNT = 2**32 - 1
+_COUNT = re.compile(r"[0-9]+")
 
 _KEYWORDS = {
     "discount",
@@ -103,8 +118,9 @@ class PomdpFile:
 class _Reader:
     """Tokens with their line numbers, and the statement-level grammar."""
 
-    def __init__(self, text: str, source: str) -> None:
+    def __init__(self, text: str, source: str, max_memory: int | None = None) -> None:
         self.source = source
+        self.max_memory = max_memory
         self.toks: list[tuple[str, int]] = []
         for i, line in enumerate(text.splitlines(), 1):
             for tok in _TOKEN.findall(line.split("#", 1)[0]):
@@ -163,15 +179,28 @@ class _Reader:
             raise self.error(line, f"expected {what}, got {tok!r}")
         return float(tok), line
 
+    def count(self, key: str, tok: str, line: int) -> int:
+        """A count of states, actions or observations, checked before anything is allocated."""
+        n = int(tok)
+        if n <= 0:
+            raise self.error(line, f"{key}: the count must be positive, got {n}")
+        if n > MAX_COUNT:
+            raise self.error(line, f"{key}: {n:,} is more than ids can number ({MAX_COUNT:,})")
+        budget = physical_memory_budget() if self.max_memory is None else self.max_memory
+        if budget is not None and n * BYTES_PER_NAME > budget:
+            raise BudgetError(
+                f"{self.source}: line {line}: {key}: {n:,} {key} need about "
+                f"{_size(n * BYTES_PER_NAME)} to read, over the memory budget of {_size(budget)}"
+            )
+        return n
+
 
 def _names(r: _Reader, key: str, line: int) -> list[str]:
     vals = r.rest()
     if not vals:
         raise r.error(line, f"{key}: expected a count or names")
-    if len(vals) == 1 and vals[0][0].isdigit():
-        n = int(vals[0][0])
-        if n <= 0:
-            raise r.error(vals[0][1], f"{key}: the count must be positive, got {n}")
+    if len(vals) == 1 and _COUNT.fullmatch(vals[0][0]):
+        n = r.count(key, vals[0][0], vals[0][1])
         return [str(i) for i in range(n)]
     names = [t for t, _ in vals]
     seen: set[str] = set()
@@ -190,7 +219,7 @@ def _ref(r: _Reader, names: list[str], what: str, tok: str, line: int) -> list[i
         return list(range(len(names)))
     if tok in names:
         return [names.index(tok)]
-    if tok.isdigit() and int(tok) < len(names):
+    if _COUNT.fullmatch(tok) and int(tok) < len(names):
         return [int(tok)]
     shown = ", ".join(names[:10]) + (", ..." if len(names) > 10 else "")
     raise r.error(line, f"unknown {what} {tok!r} (known: {shown})")
@@ -202,14 +231,19 @@ def _probability(r: _Reader, value: float, line: int, what: str) -> float:
     return value
 
 
-def parse_pomdp(text: str, *, source: str = "<string>") -> PomdpFile:
+def parse_pomdp(
+    text: str, *, source: str = "<string>", max_memory: int | None = None
+) -> PomdpFile:
     """Parse the text of a ``.pomdp`` file (see the module docstring).
 
     Raises:
         FormatError: A malformed file (with the line), a row of probabilities that does not
-            sum to 1.
+            sum to 1 within :data:`TOLERANCE`.
+        BudgetError: A count of states, actions or observations whose names alone would
+            exceed ``max_memory`` bytes (default: 80% of physical memory), refused before
+            they are allocated.
     """
-    r = _Reader(text, source)
+    r = _Reader(text, source, max_memory)
     pre: dict[str, Any] = {}
     start_spec: tuple[str, list[tuple[str, int]], int] | None = None
     states: list[str] | None = None
@@ -313,14 +347,19 @@ def _check_row(
 ) -> None:
     total = math.fsum(row.values())
     if abs(total - 1.0) > TOLERANCE:
+        # Enough digits to see how far off the sum is (``{:g}`` printed 0.999996 as 1).
+        shown = f"{total:.12g}"
         what = (
-            f"T: {action} : {state}: the probabilities of the next states sum to {total:g}"
+            f"T: {action} : {state}: the probabilities of the next states sum to {shown}"
             if key == "T"
-            else f"O: {action} : {state}: the probabilities of the observations sum to {total:g}"
+            else f"O: {action} : {state}: the probabilities of the observations sum to {shown}"
         )
         if line is None:
             raise r.error(None, f"{what} (no {key}: entry gives them)")
-        raise r.error(line, f"{what}, not 1")
+        raise r.error(line, f"{what}, not 1 (within {TOLERANCE:g})")
+    if total != 1.0:
+        for k in row:
+            row[k] /= total
 
 
 def _values(r: _Reader, count: int, what: str, line: int) -> list[tuple[float, int]]:
@@ -454,10 +493,13 @@ def _start(
         dist = np.array([float(t) for t, _ in vals])
         for (_, ln), p in zip(vals, dist):
             _probability(r, p, ln, "start")
-        if abs(math.fsum(dist) - 1.0) > TOLERANCE:
-            raise r.error(line, f"start: the probabilities sum to {math.fsum(dist):g}, not 1")
-        return dist
-    if len(vals) == 1 and not (_NUMBER.match(vals[0][0]) and not vals[0][0].isdigit()):
+        total = math.fsum(dist)
+        if abs(total - 1.0) > TOLERANCE:
+            raise r.error(
+                line, f"start: the probabilities sum to {total:.12g}, not 1 (within {TOLERANCE:g})"
+            )
+        return dist / total
+    if len(vals) == 1 and not (_NUMBER.match(vals[0][0]) and not _COUNT.fullmatch(vals[0][0])):
         tok, ln = vals[0]
         if tok == "uniform":
             return np.full(n, 1.0 / n)
@@ -477,15 +519,27 @@ def pomdp_model(
     pf: PomdpFile,
     *,
     labels: Mapping[str, Sequence[Any]] | None = None,
+    max_states: int | None = None,
+    max_memory: int | None = None,
 ) -> ExplicitModel:
     """The pair model (s, last observation) of a parsed file (see the module docstring).
 
-    Labels: ``"target"`` and ``"avoid"`` from the file's extension lines, and ``labels``
-    (name -> states, by name or number).
+    Labels: ``"target"`` and ``"avoid"`` from the file's extension lines (each only when
+    given), and ``labels`` (name -> states, by name or number).
+
+    Raises:
+        BudgetError: More than ``max_states`` pairs, or more than ``max_memory`` bytes
+            (default: 80% of physical memory), found while the pairs are built.
     """
     ns, no = len(pf.states), len(pf.observations)
     start_obs = no  # the observation shared by the initial pairs
-    state_labels: dict[str, set[int]] = {"target": set(pf.target), "avoid": set(pf.avoid)}
+    # "target" and "avoid" are labels only where the file (or the caller) gives them: a
+    # property naming one that is not given is refused as an unknown label.
+    state_labels: dict[str, set[int]] = {}
+    if pf.target or pf.target_observations:
+        state_labels["target"] = set(pf.target)
+    if pf.avoid or pf.avoid_observations:
+        state_labels["avoid"] = set(pf.avoid)
     for name, states in (labels or {}).items():
         if not isinstance(name, str) or not name:
             raise SpecError(f"{pf.source}: labels: {name!r} is not a label name")
@@ -511,6 +565,7 @@ def pomdp_model(
         return i
 
     initial = [pair(int(s), start_obs) for s in np.flatnonzero(pf.start > 0)]
+    budget = physical_memory_budget() if max_memory is None else max_memory
     row_start = [0]
     row_name: list[str] = []
     entry_start = [0]
@@ -518,6 +573,16 @@ def pomdp_model(
     prob: list[float] = []
     k = 0
     while k < len(pairs):
+        if max_states is not None and len(pairs) > max_states:
+            raise BudgetError(
+                f"{pf.source}: more than {max_states:,} reachable (state, observation) pairs, "
+                "over the budget (max_states)"
+            )
+        if budget is not None and len(dst) * 200 > budget:
+            raise BudgetError(
+                f"{pf.source}: the pair model needs more than {_size(len(dst) * 200)}, over "
+                f"the memory budget of {_size(budget)}"
+            )
         s, _ = pairs[k]
         for a, aname in enumerate(pf.actions):
             dist: dict[int, float] = {}
@@ -562,6 +627,7 @@ def read_pomdp(
     *,
     text: str | None = None,
     property: str | StormProperty | None = None,  # noqa: A002 - from_storm's name
+    select: str | int | None = None,
     targets: Sequence[Any] = (),
     target_observations: Sequence[Any] = (),
     avoid: Sequence[Any] = (),
@@ -569,6 +635,7 @@ def read_pomdp(
     labels: Mapping[str, Sequence[Any]] | None = None,
     sensors: Sequence[str] = (),
     max_states: int | None = None,
+    max_memory: int | None = None,
 ) -> Game:
     """The Büchi game of a Cassandra ``.pomdp`` file for an almost-sure question.
 
@@ -577,18 +644,21 @@ def read_pomdp(
         text: The file's text, if it is not to be read from ``source``.
         property: A property in Storm's syntax over the labels (``"target"``, ``"avoid"``,
             ``labels``); default ``Pmax=? [!"avoid" U "target"]``, or ``Pmax=? [F "target"]``
-            when nothing is to be avoided.
+            when nothing is to be avoided; or a property file, as :func:`sensynth.from_storm`.
+        select: Which of several properties: its name or index.
         targets: Target states (by name or number), added to the file's ``target:`` lines.
         target_observations: Target observations, added to ``target-observations:``.
         avoid: States to avoid, added to ``avoid:``.
         avoid_observations: Observations to avoid, added to ``avoid-observations:``.
         labels: More labels: name -> states.
         sensors: Labels to sense, as in :func:`sensynth.from_storm`.
-        max_states: Budget on product states (LTL properties).
+        max_states: Budget on the game's states (the pair model's, then the product's).
+        max_memory: Budget in bytes on reading the file (default: 80% of physical memory).
 
     Raises:
         FormatError: A missing or malformed file (with the line).
         SpecError: No target, an unknown state or label, an unsupported property.
+        BudgetError: Over ``max_states`` or ``max_memory``.
     """
     path = Path(source)
     if text is None:
@@ -602,7 +672,7 @@ def read_pomdp(
             raise FormatError(f"{path}: not a text file (not UTF-8 at byte {e.start})") from None
         except OSError as e:
             raise FormatError(f"{path}: cannot read it: {e.strerror}") from None
-    pf = parse_pomdp(text, source=str(source))
+    pf = parse_pomdp(text, source=str(source), max_memory=max_memory)
     for given, target, names, what in (
         (targets, pf.target, pf.states, "targets"),
         (avoid, pf.avoid, pf.states, "avoid"),
@@ -619,19 +689,22 @@ def read_pomdp(
             else:
                 kind = "observation" if what.endswith("observations") else "state"
                 raise SpecError(f"{source}: {what}: unknown {kind} {x!r}")
-    model = pomdp_model(pf, labels=labels)
+    model = pomdp_model(pf, labels=labels, max_states=max_states, max_memory=max_memory)
     if property is None:
+        if select is not None:
+            raise SpecError(f"{source}: select: no property is given to select from")
         if not (pf.target or pf.target_observations):
             raise SpecError(
                 f"{source}: no target: add a 'target: STATES' or 'target-observations: OBS' "
-                "line, or give targets= (or a property)"
+                "line, or give targets= (on the command line --target or "
+                "--target-observation), or a property"
             )
         property = (
             'Pmax=? [!"avoid" U "target"]'
             if pf.avoid or pf.avoid_observations
             else 'Pmax=? [F "target"]'
         )
-    p = parse_property(property) if isinstance(property, str) else property
+    p = _property_of(property, [], str(source), select)
     return game_of_model(model, p, sensors=sensors, max_states=max_states)
 
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -40,15 +41,23 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FormatError, InvalidArgumentError, ModelError, SensynthError, SpecError
+from .errors import (
+    BudgetError,
+    FormatError,
+    InvalidArgumentError,
+    ModelError,
+    SensynthError,
+    SpecError,
+)
 from .game import Arena, Game, Player, Sensor, product
+from .io import suffixes_of
 
 #: What to install when stormpy is missing.
 INSTALL_HINT = "pip install 'sensynth[storm]'"
-#: File suffixes read by :func:`from_storm`.
-PRISM_SUFFIXES = (".nm", ".prism", ".pm", ".sm")
-JANI_SUFFIXES = (".jani",)
-DRN_SUFFIXES = (".drn",)
+#: File suffixes read by :func:`from_storm` (from the one list, :data:`sensynth.io.MODEL_FORMATS`).
+PRISM_SUFFIXES = tuple(suffixes_of("prism"))
+JANI_SUFFIXES = tuple(suffixes_of("jani"))
+DRN_SUFFIXES = tuple(suffixes_of("drn"))
 
 
 class MissingDependencyError(SensynthError, ImportError):
@@ -113,8 +122,9 @@ def _storm_message(e: BaseException) -> str:
 class Formula:
     """A node of a path formula.
 
-    ``op`` is one of ``label``, ``const``, ``!``, ``&``, ``|``, ``U``, ``F``, ``G``, ``X``;
-    ``value`` is the label name or the constant.
+    ``op`` is one of ``label``, ``expr`` (an expression over the program's variables, as in
+    ``F correct=1``), ``const``, ``!``, ``&``, ``|``, ``U``, ``F``, ``G``, ``X``; ``value`` is
+    the label name, the expression's text or the constant.
     """
 
     op: str
@@ -124,7 +134,7 @@ class Formula:
     @property
     def is_state(self) -> bool:
         """Is it a state formula (a Boolean combination of labels)?"""
-        return self.op in ("label", "const") or (
+        return self.op in ("label", "expr", "const") or (
             self.op in ("!", "&", "|") and all(a.is_state for a in self.args)
         )
 
@@ -139,6 +149,25 @@ class Formula:
             stack.extend(reversed(f.args))
         return out
 
+    def expressions(self) -> list[str]:
+        """The expression atoms it holds (their text), in order of first appearance."""
+        out: list[str] = []
+        stack = [self]
+        while stack:
+            f = stack.pop()
+            if f.op == "expr" and f.value not in out:
+                out.append(f.value)
+            stack.extend(reversed(f.args))
+        return out
+
+    def substitute(self, labels: Mapping[str, str]) -> Formula:
+        """The formula with each expression atom replaced by the label ``labels[text]``."""
+        if self.op == "expr":
+            return Formula("label", value=labels[self.value])
+        if not self.args:
+            return self
+        return Formula(self.op, tuple(a.substitute(labels) for a in self.args), self.value)
+
     def has_next(self) -> bool:
         """Does it use the next operator ``X``?"""
         return self.op == "X" or any(a.has_next() for a in self.args)
@@ -147,6 +176,8 @@ class Formula:
         """The formula in Storm's syntax, fully parenthesised."""
         if self.op == "label":
             return f'"{self.value}"'
+        if self.op == "expr":
+            return f"({self.value})"
         if self.op == "const":
             return "true" if self.value else "false"
         if self.op in ("!", "F", "G", "X"):
@@ -236,7 +267,7 @@ class _Tokens:
 
     _RE = re.compile(
         r'\s*(?:(?P<str>"(?:[^"\\]|\\.)*")|(?P<num>\d+(?:\.\d*)?(?:[eE][-+]?\d+)?|\.\d+)'
-        r"|(?P<id>[A-Za-z_][A-Za-z0-9_]*)|(?P<sym><=>|=>|<=|>=|=\?|[\[\](){}!&|<>=:;,?+\-*/]))"
+        r"|(?P<id>[A-Za-z_][A-Za-z0-9_]*)|(?P<sym><=>|=>|<=|>=|!=|=\?|[\[\](){}!&|<>=:;,?+\-*/]))"
     )
 
     def __init__(self, text: str, where: str) -> None:
@@ -352,6 +383,136 @@ def parse_property(text: str, *, where: str = "property") -> StormProperty:
     return StormProperty(text=text, name=name, operator=operator, query=query, formula=formula)
 
 
+def split_properties(text: str) -> list[tuple[str, int]]:
+    """The properties of a Storm property text or file, with the line each starts on.
+
+    As Storm reads them: separated by ``;`` or by line ends (outside brackets), ``//``
+    starts a comment to the end of the line, empty entries are skipped.
+    """
+    out: list[tuple[str, int]] = []
+    cur: list[str] = []
+    line, start_line, depth, i = 1, 1, 0, 0
+    in_str = False
+
+    def flush() -> None:
+        piece = "".join(cur).strip()
+        if piece:
+            out.append((piece, start_line))
+        cur.clear()
+
+    while i < len(text):
+        ch = text[i]
+        if in_str:
+            cur.append(ch)
+            if ch == "\\" and i + 1 < len(text):
+                cur.append(text[i + 1])
+                i += 1
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+            if not cur:
+                start_line = line
+            cur.append(ch)
+        elif text.startswith("//", i):
+            j = text.find("\n", i)
+            i = len(text) if j < 0 else j
+            continue
+        elif ch == ";" or (ch == "\n" and depth == 0):
+            flush()
+        else:
+            if ch in "[(":
+                depth += 1
+            elif ch in "])":
+                depth = max(0, depth - 1)
+            if not cur and ch.isspace():
+                pass
+            else:
+                if not cur:
+                    start_line = line
+                cur.append(ch)
+        if ch == "\n":
+            line += 1
+        i += 1
+    flush()
+    return out
+
+
+def read_properties(source: str | Path, *, where: str = "property") -> list[StormProperty]:
+    """The properties of a property file (``drone.props``) or of a text holding several.
+
+    ``source`` is read as a file when it names one (as Storm's ``--prop`` does), else taken as
+    the text. Each property is parsed by :func:`parse_property` (names kept).
+
+    Raises:
+        FormatError: An unreadable file.
+        SpecError: A property that does not parse (naming the file and its line), a constant
+            definition (give constants with ``constants=``), no property at all.
+    """
+    text = str(source)
+    name = where
+    if _is_property_file(source):
+        path = Path(source)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as e:
+            raise FormatError(f"{path}: not a text file (not UTF-8 at byte {e.start})") from None
+        except OSError as e:
+            raise FormatError(f"{path}: cannot read: {e.strerror or e}") from None
+        name = str(path)
+    out = []
+    for piece, line in split_properties(text):
+        at = f"{name}: line {line}: property" if name != where else where
+        if re.match(r"^const\b", piece):
+            raise SpecError(
+                f"{at} {piece!r}: constant definitions in a property file are not read; "
+                "give the model's constants with --constants (constants=)"
+            )
+        out.append(parse_property(piece, where=at))
+    if not out:
+        raise SpecError(f"{name}: no property in it")
+    return out
+
+
+def _is_property_file(source: Any) -> bool:
+    if isinstance(source, Path):
+        return True
+    if not isinstance(source, str) or "\n" in source or len(source) > 4096 or not source:
+        return False
+    try:
+        return Path(source).is_file()
+    except OSError:
+        return False
+
+
+def select_property(
+    props: Sequence[StormProperty], select: str | int | None, where: str
+) -> StormProperty:
+    """One of several properties: by name, by index (0 is the first), or the only one.
+
+    Raises:
+        InvalidArgumentError: No choice among several, an unknown name, an index out of range.
+    """
+    names = [p.name for p in props]
+    listing = ", ".join(f"{i}: {n!r}" if n else f"{i}" for i, n in enumerate(names))
+    if select is None:
+        if len(props) == 1:
+            return props[0]
+        raise InvalidArgumentError(
+            f"{where}: {len(props)} properties ({listing}); choose one by name or index"
+        )
+    if isinstance(select, str) and select in names:
+        return props[names.index(select)]
+    index: int | None = None
+    if isinstance(select, (int, np.integer)) and not isinstance(select, bool):
+        index = int(select)
+    elif isinstance(select, str) and re.fullmatch(r"[0-9]+", select.strip()):
+        index = int(select)
+    if index is not None and 0 <= index < len(props):
+        return props[index]
+    raise InvalidArgumentError(f"{where}: no property {select!r} (properties: {listing})")
+
+
 def _bound_check(t: _Tokens, op: str) -> None:
     k, s, c = t.peek()
     if s in ("<=", "<", ">=", ">", "[", "{"):
@@ -424,6 +585,34 @@ def _not(t: _Tokens) -> Formula:
     return _atom(t)
 
 
+#: Symbols that may occur inside an expression atom (``correct=1``, ``x+y<=N``, ``max(a,b)=2``).
+_EXPR_SYMS = {"+", "-", "*", "/", "=", "!=", "<", "<=", ">", ">=", "(", ")", ",", "?", ":"}
+
+
+def _expression(t: _Tokens) -> str:
+    """An expression atom over the program's variables, up to ``&``, ``|``, ``U``, ``]``, ``)``.
+
+    Its text is handed to Storm, which parses it against the program (see :func:`from_storm`).
+    """
+    parts: list[str] = []
+    depth = 0
+    while True:
+        k, s, c = t.peek()
+        if k == "end" or k == "str":
+            break
+        if k == "id" and (s == "U" or s in ("true", "false") and not parts):
+            break
+        if k == "sym":
+            if s not in _EXPR_SYMS or (s == ")" and depth == 0) or (s == ":" and depth == 0):
+                break
+            depth += {"(": 1, ")": -1}.get(s, 0)
+        t.take()
+        parts.append(s)
+    if depth != 0:
+        raise t.error(t.peek()[2], "unbalanced parentheses in an expression")
+    return " ".join(parts)
+
+
 def _atom(t: _Tokens) -> Formula:
     k, s, c = t.take()
     if k == "str":
@@ -444,11 +633,8 @@ def _atom(t: _Tokens) -> Formula:
     if k == "id" and s in ("W", "R", "M"):
         raise t.error(c, f"{s} is not an operator of Storm's syntax")
     if k in ("id", "num"):
-        raise t.error(
-            c,
-            f"{s!r}: only labels in double quotes are atoms here; expressions over variables "
-            f'are not supported (define a label in the model: label "name" = ...;)',
-        )
+        t.i -= 1
+        return Formula("expr", value=_expression(t))
     if k == "end":
         raise t.error(c, "unexpected end of the property")
     raise t.error(c, f"unexpected {s!r}")
@@ -661,11 +847,14 @@ def game_of_model(
         prop: The property (Storm's syntax) or a parsed one.
         sensors: Labels to sense: each becomes a sensing action (named by the label) that
             reveals whether the label holds, enabled everywhere.
-        max_states: Budget on product states (LTL properties).
+        max_states: Budget on the game's states: the explicit game's (checked before it is
+            built), or the product's (LTL properties).
 
     Raises:
-        SpecError: An unknown label, an unsupported property (see :func:`parse_property`).
+        SpecError: An unknown label, an unsupported property (see :func:`parse_property`),
+            an expression atom (only a PRISM or JANI program has variables).
         ModelError: A POMDP that is not canonic.
+        BudgetError: Over ``max_states``.
     """
     p = parse_property(prop) if isinstance(prop, str) else prop
     who = p.quantifier(model.kind)
@@ -673,6 +862,13 @@ def game_of_model(
         _names_check(model)
     names = proposition_names(list(model.labels))
     f = p.formula
+    exprs = f.expressions()
+    if exprs:
+        raise SpecError(
+            f"{model.source}: property {p.text!r}: {exprs[0]!r} is an expression over "
+            "variables, which only a PRISM or JANI program has (a DRN or Cassandra file, or a "
+            'built model, has labels only): write a label in double quotes ("goal")'
+        )
     for lab in f.labels():
         if lab not in model.labels:
             known = ", ".join(f'"{x}"' for x in sorted(model.labels)) or "none"
@@ -702,6 +898,13 @@ def game_of_model(
             absorbing = b | doomed
     kept = _reachable(model, absorbing)
     lay = _layout(model, kept, absorbing)
+    num_states = len(kept) + len(lay.inter_src)
+    if max_states is not None and num_states > max_states:
+        raise BudgetError(
+            f"{model.source}: the game has {num_states:,} states ({len(kept):,} of the model, "
+            f"{len(lay.inter_src):,} intermediate), over the budget of {max_states:,} "
+            "(max_states)"
+        )
     if not direct and f.has_next() and len(lay.inter_src):
         raise SpecError(
             f"{model.source}: property {p.text!r}: X (next) is not supported on a model with "
@@ -899,20 +1102,179 @@ def _file_error(path: Path, e: BaseException) -> FormatError:
     return FormatError(f"{path}: {msg}")
 
 
+def _format(path: Path) -> str:
+    from .io import format_of
+
+    return format_of(path)
+
+
+def drn_header(path: Path) -> dict[str, Any]:
+    """What a DRN file declares and lists: read once, line by line, before Storm reads it.
+
+    Returns ``type``, ``nr_states``, ``nr_choices`` (None when not declared) and ``listed``
+    (the number of ``state`` lines) with ``max_id``.
+
+    Raises:
+        FormatError: Not a DRN file (no ``@type`` line before ``@model``), a count that is
+            not a number.
+    """
+    head: dict[str, Any] = {"type": None, "nr_states": None, "nr_choices": None}
+    listed, max_id, key = 0, -1, None
+    in_model = False
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            for n, raw in enumerate(f, 1):
+                line = raw.strip()
+                if in_model:
+                    if line.startswith("state "):
+                        parts = line.split()
+                        listed += 1
+                        if len(parts) > 1 and parts[1].isdecimal() and parts[1].isascii():
+                            max_id = max(max_id, int(parts[1]))
+                    continue
+                if not line or line.startswith("//"):
+                    continue
+                if line == "@model":
+                    in_model = True
+                    continue
+                if line.startswith("@type:"):
+                    head["type"] = line.split(":", 1)[1].strip()
+                    key = None
+                elif line in ("@nr_states", "@nr_choices"):
+                    key = line[1:]
+                elif line.startswith("@"):
+                    key = None
+                elif key is not None:
+                    if not (line.isdecimal() and line.isascii()):
+                        raise FormatError(f"{path}: line {n}: @{key}: expected a count, got {line!r}")
+                    head[key] = int(line)
+                    key = None
+    except OSError as e:
+        raise FormatError(f"{path}: cannot read: {e.strerror or e}") from None
+    if head["type"] is None:
+        raise FormatError(f"{path}: not a DRN file (no '@type:' line before '@model')")
+    head["listed"] = listed
+    head["max_id"] = max_id
+    return head
+
+
+def _read_drn(sp: Any, path: Path) -> Any:
+    """A DRN file through Storm, its declared counts checked against what it lists."""
+    head = drn_header(path)
+    declared = head["nr_states"]
+    if declared is not None and head["listed"] != declared:
+        raise FormatError(
+            f"{path}: @nr_states declares {declared:,} states but the file lists "
+            f"{head['listed']:,} ('state' lines)"
+        )
+    if declared is not None and head["max_id"] >= declared:
+        raise FormatError(
+            f"{path}: state {head['max_id']} is listed but @nr_states declares {declared:,} "
+            f"states (ids 0 to {declared - 1})"
+        )
+    options = sp.io.DirectEncodingParserOptions()
+    # Storm builds choice labels (the actions' names) only when @nr_choices is declared;
+    # without it the choices are named by their index (#0, #1, ...), as for unlabelled ones.
+    options.build_choice_labeling = head["nr_choices"] is not None
+    try:
+        model = sp.build_model_from_drn(str(path), options=options)
+    except RuntimeError as e:
+        raise _file_error(path, e) from None
+    return _canonic(sp, model, path)
+
+
+def _parse_program(sp: Any, path: Path) -> tuple[Any, list[Any]]:
+    """A PRISM or JANI file parsed (not built), its model type checked; JANI's properties."""
+    fmt = _format(path)
+    props: list[Any] = []
+    try:
+        if fmt == "jani":
+            program, props = sp.parse_jani_model(str(path))
+        else:
+            program = sp.parse_prism_program(str(path), prism_compatibility=True)
+    except RuntimeError as e:
+        raise _file_error(path, e) from None
+    if fmt != "jani":
+        _check_prism_type(sp, program, path)
+    return program, list(props)
+
+
+def _expression_labels(
+    sp: Any, program: Any, expressions: Sequence[str], where: str
+) -> tuple[list[Any], dict[str, str]]:
+    """Storm's formulas that make its builder label each expression, and the labels' names.
+
+    Storm labels the states satisfying an atomic expression of a formula it is asked to
+    preserve, under the expression's own printed form (``(correct = 1)``).
+    """
+    formulas: list[Any] = []
+    names: dict[str, str] = {}
+    for text in expressions:
+        try:
+            prop = sp.parse_properties(f"P=? [F {text}]", program)[0]
+        except RuntimeError as e:
+            raise SpecError(
+                f"{where}: property: {text!r} is not an expression over the model's variables "
+                f"and constants (Storm: {_storm_message(e)})"
+            ) from None
+        formula = prop.get_raw_formula()
+        names[text] = str(formula.subformula.subformula)
+        formulas.append(formula)
+    return formulas, names
+
+
+def _build_program(sp: Any, program: Any, path: Path, formulas: Sequence[Any] = ()) -> Any:
+    """Build a PRISM or JANI program with every label, choice label and state valuation.
+
+    Exploration checks are on, so an update that leaves its variable's range is an error
+    (as Storm's ``--buildchecks``), not a silently clipped or wrapped value.
+    """
+    if formulas:
+        # One formula would also make its targets terminal (Storm's BuilderOptions does so
+        # for a single formula), changing the model for LTL; two copies keep it whole.
+        options = sp.BuilderOptions([*formulas, *formulas[:1]])
+    else:
+        options = sp.BuilderOptions()
+    options.set_build_all_labels()
+    options.set_build_choice_labels()
+    options.set_build_state_valuations()
+    options.set_exploration_checks(True)
+    try:
+        model = sp.build_model(program, options=options)
+    except RuntimeError as e:
+        raise ModelError(f"{path}: Storm cannot build the model: {_storm_message(e)}") from None
+    return _canonic(sp, model, path)
+
+
+def _check_path(path: Path) -> None:
+    if not path.is_file():
+        raise FormatError(f"{path}: not found" if not path.exists() else f"{path}: not a file")
+    fmt = _format(path)
+    if fmt not in ("prism", "jani", "drn"):
+        from .io import suffixes_of
+
+        raise FormatError(
+            f"{path}: not a Storm model file ({', '.join(suffixes_of('prism', 'jani', 'drn'))})"
+        )
+
+
 def load_storm_model(
     source: Any, *, constants: str | Mapping[str, Any] | None = None
 ) -> tuple[Any, list[Any]]:
     """The stormpy sparse model of a file (or the model itself), and the file's properties.
 
-    A PRISM or JANI file is built with all its labels and choice labels, its constants
-    instantiated; a POMDP is made canonic (``stormpy.pomdp.make_canonic``). A DRN file is read
-    as it is. JANI files carry properties; the others none.
+    A PRISM or JANI file is built with all its labels, choice labels and state valuations,
+    its constants instantiated and exploration checks on; a POMDP is made canonic
+    (``stormpy.pomdp.make_canonic``). A DRN file is read as it is, after its declared state
+    count is checked against the states it lists. JANI files carry properties; the others
+    none.
 
     Raises:
         MissingDependencyError: stormpy is not installed.
         FormatError: A missing or malformed file (with the line Storm reports).
         InvalidArgumentError: A missing, unknown or already defined constant.
-        ModelError: A model type sensynth does not read (CTMC, Markov automaton, game).
+        ModelError: A model type sensynth does not read (CTMC, Markov automaton, game), an
+            update out of its variable's range.
     """
     sp = stormpy_module()
     if not isinstance(source, (str, Path)):
@@ -920,42 +1282,16 @@ def load_storm_model(
             raise InvalidArgumentError("constants: a built model has no constants to define")
         return source, []
     path = Path(source)
-    if not path.is_file():
-        raise FormatError(f"{path}: not found" if not path.exists() else f"{path}: not a file")
-    suffix = path.suffix.lower()
+    _check_path(path)
     consts = parse_constants(constants)
     with quiet_storm(sp):
-        props: list[Any] = []
-        try:
-            if suffix in DRN_SUFFIXES:
-                if consts:
-                    raise InvalidArgumentError(f"{path}: a DRN file has no constants to define")
-                options = sp.io.DirectEncodingParserOptions()
-                options.build_choice_labeling = True  # the actions' names
-                return _canonic(sp, sp.build_model_from_drn(str(path), options=options), path), []
-            if suffix in JANI_SUFFIXES:
-                program, props = sp.parse_jani_model(str(path))
-            elif suffix in PRISM_SUFFIXES:
-                program = sp.parse_prism_program(str(path), prism_compatibility=True)
-            else:
-                raise FormatError(
-                    f"{path}: unknown model format {suffix or '(no suffix)'} (PRISM .nm/.prism, "
-                    "JANI .jani, DRN .drn)"
-                )
-        except RuntimeError as e:
-            raise _file_error(path, e) from None
-        if suffix not in JANI_SUFFIXES:
-            _check_prism_type(sp, program, path)
+        if _format(path) == "drn":
+            if consts:
+                raise InvalidArgumentError(f"{path}: a DRN file has no constants to define")
+            return _read_drn(sp, path), []
+        program, props = _parse_program(sp, path)
         program = _instantiate(sp, program, consts, str(path))
-        options = sp.BuilderOptions()
-        options.set_build_all_labels()
-        options.set_build_choice_labels()
-        try:
-            model = sp.build_model(program, options=options)
-        except RuntimeError as e:
-            raise ModelError(f"{path}: Storm cannot build the model: {_storm_message(e)}") from None
-        model = _canonic(sp, model, path)
-    return model, list(props)
+        return _build_program(sp, program, path), props
 
 
 def _canonic(sp: Any, model: Any, path: Path) -> Any:
@@ -971,19 +1307,144 @@ def _canonic(sp: Any, model: Any, path: Path) -> Any:
         ) from None
 
 
+#: Model types of PRISM's language, by the keyword that starts a program.
+_PRISM_KINDS = {
+    "dtmc": "DTMC",
+    "probabilistic": "DTMC",
+    "mdp": "MDP",
+    "nondeterministic": "MDP",
+    "ctmc": "CTMC",
+    "stochastic": "CTMC",
+    "ctmdp": "CTMDP",
+    "ma": "MA (Markov automaton)",
+    "pomdp": "POMDP",
+    "pta": "PTA (probabilistic timed automaton)",
+    "popta": "POPTA",
+    "smg": "SMG (stochastic multi-player game)",
+    "csg": "CSG (concurrent stochastic game)",
+    "tsg": "TSG",
+}
+
+
 def _check_prism_type(sp: Any, program: Any, path: Path) -> None:
-    kind = str(program.model_type).split(".")[-1].upper()
+    try:
+        kind = str(program.model_type).split(".")[-1].upper()
+    except ValueError:
+        # stormpy's enum lacks some of Storm's types (an SMG is "8 is not a valid
+        # PrismModelType"): name it from the program's text.
+        kind = "game"
+        try:
+            text = path.read_text(encoding="utf-8", errors="replace")
+            text = re.sub(r"//[^\n]*", "", text)
+            m = re.search(r"\b(" + "|".join(_PRISM_KINDS) + r")\b", text)
+            if m:
+                kind = _PRISM_KINDS[m.group(1)]
+        except OSError:  # pragma: no cover - it was just parsed
+            pass
     if kind not in ("DTMC", "MDP", "POMDP"):
         raise ModelError(
-            f"{path}: a {kind} is not supported (sensynth reads DTMCs, MDPs and POMDPs)"
+            f"{path}: model type {kind} is not supported (sensynth reads DTMCs, MDPs and POMDPs)"
         )
 
 
-def explicit_model(model: Any, *, source: str = "model") -> ExplicitModel:
+#: Bytes per transition and per state that the conversion of a Storm model into a game takes
+#: (Python lists while reading, then the game's arrays), measured on the field's models.
+BYTES_PER_TRANSITION = 160
+BYTES_PER_STATE = 200
+
+
+def physical_memory_budget() -> int | None:
+    """80% of physical memory in bytes (the core's default budget), if the system says."""
+    try:
+        pages = os.sysconf("SC_PHYS_PAGES")
+        size = os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
+        return None
+    return int(pages * size * 0.8) if pages > 0 and size > 0 else None
+
+
+def check_model_memory(
+    num_states: int, num_transitions: int, max_memory: int | None, where: str
+) -> None:
+    """Refuse a model whose conversion would exceed the memory budget, before converting.
+
+    Raises:
+        BudgetError: The estimate is over ``max_memory`` (default: 80% of physical memory).
+    """
+    budget = physical_memory_budget() if max_memory is None else int(max_memory)
+    if budget is None:
+        return
+    need = num_states * BYTES_PER_STATE + num_transitions * BYTES_PER_TRANSITION
+    if need > budget:
+        raise BudgetError(
+            f"{where}: the model has {num_states:,} states and {num_transitions:,} transitions; "
+            f"reading it needs about {_size(need)}, over the memory budget of {_size(budget)}"
+        )
+
+
+def _size(n: float) -> str:
+    """A byte count for people: ``1.5 GiB``, ``320 MiB``, ``12 KiB``, ``80 bytes``."""
+    for unit, k in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= k:
+            return f"{n / k:.3g} {unit}"
+    return f"{int(n)} bytes"
+
+
+def _valuation_names(model: Any) -> list[str] | None:
+    """A name per state from its PRISM variable values (``x=3, y=1``), if Storm kept them."""
+    has = getattr(model, "has_state_valuations", None)
+    if not callable(has) or not has():
+        return None
+    sv = model.state_valuations
+    n = int(model.nr_states)
+    raw = [sv.to_string(s, pretty=False).strip("[]").split("\t") for s in range(n)]
+    pretty = [sv.to_string(s).strip("[]").split("\t") for s in range(n)]
+    if not raw:
+        return []
+    width = len(raw[0])
+    # Storm prints a true Boolean as an empty token: its name comes from a state where the
+    # variable is false ("!name"), else from the variables no other position names.
+    names: list[str | None] = [None] * width
+    for s in range(n):
+        for j, tok in enumerate(pretty[s][:width]):
+            tok = tok.lstrip("& ").strip()
+            if names[j] is None and tok:
+                names[j] = tok.lstrip("!").split("=")[0]
+        if all(x is not None for x in names):
+            break
+    if any(x is None for x in names):
+        known = {x for x in names if x is not None}
+        rest = sorted(v.name for v in sv.get_all_variables() if v.name not in known)
+        for j in range(width):
+            if names[j] is None and rest:
+                names[j] = rest.pop(0)
+    out = []
+    for s in range(n):
+        parts = []
+        for j, value in enumerate(raw[s][:width]):
+            name = names[j] or f"v{j}"
+            if value == "true":
+                parts.append(name)
+            elif value == "false":
+                parts.append(f"!{name}")
+            else:
+                parts.append(f"{name}={value}")
+        out.append(", ".join(parts))
+    return out
+
+
+def explicit_model(
+    model: Any, *, source: str = "model", max_memory: int | None = None
+) -> ExplicitModel:
     """The :class:`ExplicitModel` of a stormpy sparse DTMC, MDP or POMDP.
+
+    States are named by their variable values (``x=3, y=1``) where Storm kept them (a PRISM
+    or JANI program), else ``s0``, ``s1``, ...
 
     Raises:
         ModelError: Another model type, or a model with parameters or intervals.
+        BudgetError: The conversion would need more than ``max_memory`` bytes (default: 80%
+            of physical memory), refused before it starts.
     """
     stormpy_module()  # a model object without stormpy is no model: say what to install
 
@@ -1001,6 +1462,7 @@ def explicit_model(model: Any, *, source: str = "model") -> ExplicitModel:
     if flag("has_parameters") or flag("supports_uncertainty"):
         raise ModelError(f"{source}: parametric and interval models are not supported")
     n = int(model.nr_states)
+    check_model_memory(n, int(model.nr_transitions), max_memory, source)
     tm = model.transition_matrix
     if kind == "DTMC":
         row_start = np.arange(n + 1, dtype=np.int64)
@@ -1033,6 +1495,13 @@ def explicit_model(model: Any, *, source: str = "model") -> ExplicitModel:
         labels[lab] = mask
     obs = np.asarray(list(model.observations), dtype=np.int64) if kind == "POMDP" else None
     row_name = _choice_names(row_start, row_labels, obs)
+    if kind != "DTMC":
+        empty = np.flatnonzero(np.diff(row_start) == 0)
+        if len(empty):
+            raise ModelError(
+                f"{source}: state {int(empty[0])} has no choice (a deadlock; {len(empty):,} "
+                "such states): every state of an MDP or POMDP needs one"
+            )
     return ExplicitModel(
         kind=kind.lower(),
         row_start=row_start,
@@ -1043,6 +1512,7 @@ def explicit_model(model: Any, *, source: str = "model") -> ExplicitModel:
         labels=labels,
         initial=np.asarray(list(model.initial_states), dtype=np.int64),
         obs=obs,
+        state_names=_valuation_names(model),
         source=source,
     )
 
@@ -1091,26 +1561,34 @@ def _storm_property_name(p: Any) -> str | None:
     return str(get()) if callable(get) else getattr(p, "name", None)
 
 
-def _property_of(prop: Any, props: list[Any], where: str) -> StormProperty:
+def _property_of(prop: Any, props: list[Any], where: str, select: str | int | None = None) -> StormProperty:
+    """The property asked for: given (text, file, parsed), else the model file's own."""
     if prop is None:
-        if len(props) == 1:
-            text = str(props[0].get_raw_formula())
-            return parse_property(text, where=f"{where}: property")
-        if props:
-            names = ", ".join(repr(_storm_property_name(p)) for p in props)
+        if not props:
             raise InvalidArgumentError(
-                f"{where}: the file has properties {names}; choose one (property=NAME)"
+                f"{where}: no property given (e.g. property='Pmax=? [F \"goal\"]', or a "
+                "property file)"
             )
-        raise InvalidArgumentError(
-            f"{where}: no property given (e.g. property='Pmax=? [F \"goal\"]')"
-        )
+        parsed = [
+            parse_property(
+                (f'"{_storm_property_name(p)}": ' if _storm_property_name(p) else "")
+                + str(p.get_raw_formula()),
+                where=f"{where}: property",
+            )
+            for p in props
+        ]
+        return select_property(parsed, select, f"{where}: the file's properties")
     if isinstance(prop, StormProperty):
+        if select is not None:
+            raise InvalidArgumentError(f"{where}: select: the property is given already")
         return prop
-    if isinstance(prop, str):
+    if isinstance(prop, str) and select is None:
         for p in props:  # a JANI property by name
             if _storm_property_name(p) == prop:
                 return parse_property(str(p.get_raw_formula()), where=f"{where}: property")
-        return parse_property(prop)
+    if isinstance(prop, (str, Path)):
+        many = read_properties(prop)
+        return select_property(many, select, f"property {str(prop)!r}")
     if hasattr(prop, "get_raw_formula"):
         return parse_property(str(prop.get_raw_formula()), where=f"{where}: property")
     raise InvalidArgumentError(f"property: expected a string, got {type(prop).__name__}")
@@ -1121,22 +1599,33 @@ def from_storm(
     *,
     constants: str | Mapping[str, Any] | None = None,
     property: Any = None,  # noqa: A002 - the issue's name for it
+    select: str | int | None = None,
     sensors: Sequence[str] = (),
     max_states: int | None = None,
+    max_memory: int | None = None,
 ) -> Game:
     """The Büchi game of a Storm model for the qualitative question "property = 1?".
 
     Args:
-        source: A PRISM (``.nm``, ``.prism``), JANI (``.jani``) or DRN (``.drn``) file, or a
-            sparse DTMC, MDP or POMDP built by stormpy (a POMDP must be canonic).
+        source: A PRISM (``.nm``, ``.pm``, ``.prism``, ...), JANI (``.jani``) or DRN
+            (``.drn``) file, or a sparse DTMC, MDP or POMDP built by stormpy (a POMDP must be
+            canonic).
         constants: The model's undefined constants, as Storm's command line gives them
             (``"N=6,RADIUS=2"``) or a dict.
         property: A property in Storm's syntax (see :func:`parse_property`), e.g.
-            ``'Pmax=? ["notbad" U "goal"]'`` or ``'Pmax=? [GF "a" & G !"b"]'``; for a JANI
-            file, optionally the name of one of its properties (its only one by default).
+            ``'Pmax=? ["notbad" U "goal"]'`` or ``'Pmax=? [F correct=1]'`` (expressions over
+            the program's variables, PRISM and JANI only); a property file or a text of
+            several (``;``, ``//`` comments, ``"name": ...``, as Storm reads them, see
+            :func:`read_properties`); for a JANI file, optionally the name of one of its
+            properties (its only one by default).
+        select: Which of several properties: its name or its index (0 is the first).
         sensors: Labels to sense (the paper's Γ): each becomes a sensing action named by the
             label that reveals whether it holds, enabled everywhere.
-        max_states: Budget on the product's states (LTL properties).
+        max_states: Budget on the game's states (checked for every property, before the
+            game is built).
+        max_memory: Budget in bytes on reading the model (default: 80% of physical
+            memory); checked once Storm has built it, before sensynth converts it. Storm's
+            own build is not bounded.
 
     Returns:
         The game: ``sensynth.solve`` gives its (almost-sure) solution, ``solve_exact`` decides
@@ -1145,14 +1634,40 @@ def from_storm(
     Raises:
         MissingDependencyError: stormpy is not installed.
         FormatError: A missing or malformed file.
-        InvalidArgumentError: A missing or unknown constant, no property.
-        SpecError: An unsupported property, an unknown label.
-        ModelError: An unsupported model type, a POMDP that is not canonic.
+        InvalidArgumentError: A missing or unknown constant, no property, an unknown
+            property name or index.
+        SpecError: An unsupported property, an unknown label or variable.
+        ModelError: An unsupported model type, a POMDP that is not canonic, an update out of
+            its variable's range.
+        BudgetError: Over ``max_states`` or ``max_memory``.
     """
-    model, props = load_storm_model(source, constants=constants)
     where = str(source) if isinstance(source, (str, Path)) else "model"
-    p = _property_of(property, props, where)
-    em = explicit_model(model, source=where)
+    if isinstance(source, (str, Path)) and _format(Path(source)) in ("prism", "jani"):
+        sp = stormpy_module()
+        path = Path(source)
+        _check_path(path)
+        consts = parse_constants(constants)
+        with quiet_storm(sp):
+            program, props = _parse_program(sp, path)
+            program = _instantiate(sp, program, consts, str(path))
+            p = _property_of(property, props, where, select)
+            formulas, labels = _expression_labels(sp, program, p.formula.expressions(), where)
+            model = _build_program(sp, program, path, formulas)
+        if labels:
+            missing = [e for e, lab in labels.items() if lab not in model.labeling.get_labels()]
+            if missing:  # pragma: no cover - Storm labels every preserved expression
+                raise SpecError(f"{where}: property: Storm did not label {missing[0]!r}")
+            p = StormProperty(
+                text=p.text,
+                name=p.name,
+                operator=p.operator,
+                query=p.query,
+                formula=p.formula.substitute(labels),
+            )
+    else:
+        model, props = load_storm_model(source, constants=constants)
+        p = _property_of(property, props, where, select)
+    em = explicit_model(model, source=where, max_memory=max_memory)
     return game_of_model(em, p, sensors=sensors, max_states=max_states)
 
 
@@ -1169,5 +1684,8 @@ __all__ = [
     "parse_constants",
     "parse_property",
     "proposition_names",
+    "read_properties",
+    "select_property",
+    "split_properties",
     "stormpy_module",
 ]
