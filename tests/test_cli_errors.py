@@ -161,7 +161,6 @@ CASES = [
     ("solve-empty", ["solve", "{tmp}/empty.json"], ["empty.json"]),
     ("run-empty", ["run", "{tmp}/empty.toml"], ["empty.toml", "grid"]),
     ("run-broken-toml", ["run", "{tmp}/broken.toml"], ["broken.toml", "line"]),
-    ("solve-a-scenario", ["solve", SCENARIO], ["wumpus7.toml", "line 1"]),
     ("run-bad-mode", ["run", "{tmp}/badmode.toml"], ["badmode.toml", "run.mode", "fast"]),
     ("run-empty-name", ["run", ""], ["empty file name"]),
     # Budgets exceeded: the option that sets the budget is named.

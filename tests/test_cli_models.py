@@ -103,8 +103,8 @@ def test_a_cassandra_file_on_the_command_line(tmp_path, capsys):
 
 
 BAD = [
-    (["solve", "GAME", "--constants", "N=3"], "--constants: only for model files"),
-    (["verify", "GAME", "--sensor", "a"], "--sensor: only for model files"),
+    (["solve", "GAME", "--constants", "N=3"], "--constants: only for .nm, .pm"),
+    (["verify", "GAME", "--sensor", "a"], "--sensor: only for .nm, .pm"),
     (["solve", MDP, "--property", REACH], "constant"),
     (["solve", MDP, "--constants", "N=3", "--property", 'P>=0.5 [ F "goal" ]'], "qualitative"),
     (["solve", MDP, "--constants", "N=3", "--property", 'Pmax=? [ F "nowhere" ]'], "nowhere"),

@@ -182,8 +182,11 @@ def test_extension_lines_and_arguments_add_up():
         read_pomdp("f.pomdp", text=text, targets=["d"])
     with pytest.raises(ss.SpecError, match="unknown label 'nope'"):
         read_pomdp("f.pomdp", text=text, targets=["a"], sensors=["nope"])
-    g = read_pomdp("f.pomdp", text=text, targets=["a"], property='Pmax=? [G !"avoid"]')
-    assert solve_as(g)
+    # A label the file does not give is unknown (it used to hold nowhere, silently).
+    with pytest.raises(ss.SpecError, match="unknown label 'avoid'"):
+        read_pomdp("f.pomdp", text=text, targets=["a"], property='Pmax=? [G !"avoid"]')
+    g = read_pomdp("f.pomdp", text=text, avoid=["b"], property='Pmax=? [G !"avoid"]')
+    assert not solve_as(g)  # b is an initial state (the start is uniform)
 
 
 @pytest.mark.parametrize(

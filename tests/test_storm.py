@@ -79,7 +79,6 @@ def test_property_forms():
         ('T=? [F "a"]', "expected time"),
         ('Pmax=? [F<=5 "a"]', "time-bounded F"),
         ('Pmax=? ["a" U<=3 "b"]', "time-bounded U"),
-        ("Pmax=? [F x=3]", "expressions over variables"),
         ('Pmax=? ["a" U "b" U "c"]', "not associative"),
         ('Pmax=? [F P>=1 [F "a"]]', "nested operators"),
         ('Pmax=? ["a" => "b"]', "not allowed in a path formula"),
@@ -188,9 +187,9 @@ def test_mdp_questions_match_storm(sp):
     # A probabilistic choice goes through an intermediate random state; a Dirac one not.
     assert set(game.env_actions) >= {"o0", "o1"}
     names = [game.state_name(q) for q in range(game.num_states)]
-    assert "s0:right" in names and "s0:stay" not in names
+    assert "x=0:right" in names and "x=0:stay" not in names
     q0 = int(game.initial[0])
-    assert game.state_name(game.successor(q0, "stay")) == "s0"
+    assert game.state_name(game.successor(q0, "stay")) == "x=0"
 
 
 def test_dtmc_questions_match_storm(sp):
@@ -309,7 +308,7 @@ def test_drn_jani_and_model_objects(sp, tmp_path):
     two = tmp_path / "two.jani"
     named = sp.parse_properties(f'"reach": {prop}; "safe": Pmax=? [G "safe"]', program)
     stormpy.io.export_jani_to_file(two, jani_model, named)
-    with pytest.raises(ss.InvalidArgumentError, match="properties 'reach', 'safe'; choose one"):
+    with pytest.raises(ss.InvalidArgumentError, match=r"2 properties \(0: 'reach', 1: 'safe'\); choose one"):
         ss.from_storm(two)
     assert exact(ss.from_storm(two, property="reach")) is want
     assert exact(ss.from_storm(two, property="safe")) is True
@@ -422,7 +421,7 @@ def test_bad_input_is_one_clear_line(sp, tmp_path):
         (
             lambda: ss.from_storm(DATA / "ctmc.sm", property='P=? [F "a"]'),
             ss.ModelError,
-            "a CTMC is not supported",
+            "model type CTMC is not supported",
         ),
         (
             lambda: ss.from_storm(DATA / "malformed.nm", property='Pmax=? [F "a"]'),

@@ -46,6 +46,11 @@ INT_MAX = 2**63 - 1
 MAX_SIZE = 256
 #: Figures are rounded to this many significant digits (JSON and tables alike).
 DIGITS = 4
+#: The exact solver's default antichain budget (the core's; kept here so that ``--help``
+#: needs no import of the core).
+DEFAULT_MAX_ANTICHAIN = 200_000
+#: Default budget on the nodes of ``export``'s controller machine.
+DEFAULT_MAX_NODES = 1_000_000
 
 Phase = Callable[[str], AbstractContextManager[Any]]
 
@@ -161,6 +166,14 @@ def _json_ready(v: Any) -> Any:
     if isinstance(v, float):
         return _round(v) if math.isfinite(v) else None
     return v
+
+
+def _bytes(n: float) -> str:
+    """A byte count for people (``148 MiB``)."""
+    for unit, k in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= k:
+            return f"{n / k:.3g} {unit}"
+    return f"{int(n)} bytes"
 
 
 def _print_json(doc: Any) -> None:
@@ -744,20 +757,34 @@ def _cmd_export(args: argparse.Namespace) -> int:
         raise _UsageError(
             "argument --mode: exact exports only the closed loop (--closed-loop OUT.drn)"
         )
-    if args.closed_loop is None and (args.python or args.dot) and args.controller is None:
-        raise _UsageError("arguments --python and --dot go with --controller OUT.json")
+    if (args.python or args.dot) and args.controller is None:
+        flag = "--python" if args.python else "--dot"
+        raise _UsageError(
+            f"argument {flag}: the Python module and the drawing are of the controller; "
+            "give --controller OUT.json with them"
+        )
+    if args.mode == "exact" and args.max_nodes is not None:
+        raise _UsageError(
+            "argument --max-nodes: the exact controller has no belief machine to bound; "
+            "bound the closed loop with --max-configurations"
+        )
+    if args.closed_loop is None and args.max_configurations is not None:
+        raise _UsageError("argument --max-configurations: bounds the closed loop (--closed-loop)")
+    max_nodes = DEFAULT_MAX_NODES if args.max_nodes is None else args.max_nodes
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
         return _not_winnable(args, game, sol, scenario, "no controller to export")
-    if args.controller is None:
-        return _export_closed_loop(args, game, sol, [])
+    if args.controller is None and args.mode == "exact":
+        return _export_closed_loop(args, game, None, [])
     with _phase(_phase_factory(not args.json), f"exploring the controller (mode {args.mode})"):
         try:
-            m = export_controller(game, sol, mode=args.mode, max_nodes=args.max_nodes)
+            m = export_controller(game, sol, mode=args.mode, max_nodes=max_nodes)
         except BudgetError:
             raise _UsageError(
-                f"argument --max-nodes: the controller has more than {args.max_nodes:,} nodes"
+                f"argument --max-nodes: the controller has more than {max_nodes:,} nodes"
             ) from None
+    if args.controller is None:
+        return _export_closed_loop(args, game, m, [])
     # Every text is made before any file is written: a refused drawing writes nothing.
     texts = [(args.controller, m.to_json())]
     if args.python:
@@ -802,13 +829,27 @@ def _export_closed_loop(
     args: argparse.Namespace, game: Any, controller: Any, texts: list[tuple[str, str]]
 ) -> int:
     """``export --closed-loop``: the DRN file of the closed loop, with the other files."""
-    from .closed_loop_export import export_closed_loop_drn
+    from .closed_loop_export import DEFAULT_MAX_CONFIGURATIONS, cost, export_closed_loop_drn
     from .output import write_text
 
-    with _phase(_phase_factory(not args.json), f"exploring the closed loop (mode {args.mode})"):
-        ex = export_closed_loop_drn(
-            game, controller if args.mode != "exact" else None, None, mode=args.mode
-        )
+    limit = args.max_configurations or DEFAULT_MAX_CONFIGURATIONS
+    most, drn_bytes, memory = cost(limit, _memory(args))
+    what = (
+        f"exploring the closed loop (mode {args.mode}): at most {most:,} configurations, "
+        f"about {_bytes(drn_bytes)} of DRN and {_bytes(memory)} of memory"
+    )
+    with _phase(_phase_factory(not args.json), what):
+        try:
+            ex = export_closed_loop_drn(
+                game,
+                controller if args.mode != "exact" else None,
+                None,
+                mode=args.mode,
+                max_configurations=limit,
+                max_memory=_memory(args),
+            )
+        except BudgetError as e:
+            raise _UsageError(f"argument --max-configurations: {e}") from None
     texts = [*texts, (args.closed_loop, ex.text)]
     with together():  # every file or none
         for path, text in texts:
@@ -935,6 +976,7 @@ def _cmd_exact(args: argparse.Namespace) -> int:
             objective=args.objective,
             mode=args.mode,
             max_sets=args.max_sets,
+            max_antichain=args.max_antichain,
             time_limit=args.time_limit,
             progress=progress,
         )
@@ -961,7 +1003,8 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     if r.nature == "random":
         complete_info += " (almost sure)"
     t.add_row(complete_info, _fmt(sol.initial_winning))
-    t.add_row("sure (deterministic, observation-based)", _fmt(r.sure))
+    sure_note = " (implied: not even almost sure)" if r.sure_implied else ""
+    t.add_row("sure (deterministic, observation-based)", _fmt(r.sure) + sure_note)
     implied = " (implied by sure)" if r.almost_sure_implied else ""
     t.add_row("almost sure (randomised, observation-based)", _fmt(r.almost_sure) + implied)
     t.add_row("knowledge sets", _fmt(r.knowledge_sets))
@@ -970,7 +1013,13 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     t.add_row("time (s)", _fmt(r.time_s))
     con.print(t)
     if not r.complete:
-        _say(con, f"[yellow]incomplete: budget reached ({r.stopped})[/]")
+        answered = [k for k, v in (("sure", r.sure), ("almost sure", r.almost_sure)) if v is not None]
+        left = f"; answered: {', '.join(answered)}" if answered else ""
+        _say(
+            con,
+            f"[yellow]incomplete: budget reached ({r.stopped}){left}; raise --max-sets, "
+            "--max-antichain or --time-limit, or ask one --objective[/]",
+        )
     return 0
 
 
@@ -1333,9 +1382,24 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument(
         "--max-nodes",
         type=_int_at_least(1),
-        default=1_000_000,
         metavar="N",
-        help=_help("budget on the controller's nodes (beliefs)", "1,000,000", 1),
+        help=_help(
+            "budget on the controller's nodes (beliefs), for --controller and --closed-loop "
+            "(not --mode exact)",
+            f"{DEFAULT_MAX_NODES:,}",
+            1,
+        ),
+    )
+    x.add_argument(
+        "--max-configurations",
+        type=_int_at_least(1),
+        metavar="N",
+        help=_help(
+            "budget on the closed loop's configurations (--closed-loop); --max-memory bounds "
+            "it too, at about 2.8 kB per configuration",
+            "1,000,000",
+            1,
+        ),
     )
     _budget_options(x)
     _json_option(x)
@@ -1384,10 +1448,21 @@ def build_parser() -> argparse.ArgumentParser:
         help=_help("budget on knowledge sets", "2,000,000", 1),
     )
     x.add_argument(
+        "--max-antichain",
+        type=_int_at_least(1),
+        default=DEFAULT_MAX_ANTICHAIN,
+        metavar="N",
+        help=_help(
+            "budget on the largest antichain of the sure part (antichain mode)",
+            f"{DEFAULT_MAX_ANTICHAIN:,}",
+            1,
+        ),
+    )
+    x.add_argument(
         "--time-limit",
         type=seconds,
         metavar="S",
-        help=_help("budget on time in seconds (more than 0)", "none"),
+        help=_help("budget on time in seconds for the whole run (more than 0)", "none"),
     )
     _budget_options(x)
     _json_option(x)

@@ -45,7 +45,7 @@ import numpy as np
 from . import _core
 from .arguments import expect, natural
 from .controller import ControllerMachine, export_controller
-from .errors import BudgetError, InvalidArgumentError
+from .errors import BudgetError, FormatError, InvalidArgumentError, ModelError
 from .game import Game, Player
 from .output import write_text
 from .planner import DEFAULT_SENSING_BUDGET
@@ -55,6 +55,27 @@ from .solve import Solution, solve
 MODES = ("paper", "rank", "greedy", "exact")
 #: Default budget on configurations.
 DEFAULT_MAX_CONFIGURATIONS = 1_000_000
+#: Memory one configuration takes while the loop is explored and written (its key, its
+#: choices, its lines of text), measured on the exact controller of the obstacle family
+#: (709k configurations in 1.9 GB); the composite controller's take less.
+BYTES_PER_CONFIGURATION = 2_800
+#: DRN text per configuration, measured likewise (148 MB for 709k configurations).
+DRN_BYTES_PER_CONFIGURATION = 210
+
+
+def cost(max_configurations: int, max_memory: int | None = None) -> tuple[int, int, int]:
+    """What an export may cost before it starts: (configurations, DRN bytes, memory bytes).
+
+    The configurations are ``max_configurations``, or fewer when ``max_memory`` bytes (default:
+    80% of physical memory) hold fewer at :data:`BYTES_PER_CONFIGURATION` each.
+    """
+    from .storm import physical_memory_budget
+
+    budget = physical_memory_budget() if max_memory is None else int(max_memory)
+    most = int(max_configurations)
+    if budget is not None:
+        most = max(1, min(most, budget // BYTES_PER_CONFIGURATION))
+    return most, most * DRN_BYTES_PER_CONFIGURATION, most * BYTES_PER_CONFIGURATION
 
 
 @dataclass(frozen=True)
@@ -87,8 +108,13 @@ class ClosedLoopExport:
 class _Loop:
     """The explored closed loop: per configuration its label set and its choices."""
 
-    def __init__(self, max_configurations: int) -> None:
+    def __init__(self, max_configurations: int, max_memory: int | None = None) -> None:
         self.index: dict[tuple[Any, ...], int] = {}
+        # One copy of each knowledge or obligation set, shared by its configurations.
+        self.sets: dict[tuple[int, ...], tuple[int, ...]] = {}
+        self.asked = max_configurations
+        max_configurations, _, _ = cost(max_configurations, max_memory)
+        self.memory = max_memory
         self.keys: list[tuple[Any, ...]] = []
         self.queue: deque[int] = deque()
         self.max = max_configurations
@@ -100,9 +126,12 @@ class _Loop:
         i = self.index.get(key)
         if i is None:
             if len(self.keys) >= self.max:
+                by = "max_configurations"
+                if self.max < self.asked:
+                    by = f"the memory budget, at about {BYTES_PER_CONFIGURATION:,} bytes each"
                 raise BudgetError(
-                    f"export_closed_loop_drn(): more than {self.max:,} configurations "
-                    "(max_configurations)"
+                    f"export_closed_loop_drn(): the closed loop has more than {self.max:,} "
+                    f"configurations ({by}); nothing written"
                 )
             i = len(self.keys)
             self.index[key] = i
@@ -205,6 +234,11 @@ def _exact(game: Game, ctrl: Any, loop: _Loop) -> list[int | None]:
     obs = game.obs
     sure = ctrl.kind == "sure"
     truth = {i: game.sensor_truth(name) for i, name in enumerate(game.sensor_names)}
+
+    def share(ids: Any) -> tuple[int, ...]:
+        t = tuple(int(x) for x in ids)
+        return loop.sets.setdefault(t, t)
+
     initial: list[int | None] = []
     init = np.unique(game.initial)
     for q0 in init:
@@ -223,7 +257,7 @@ def _exact(game: Game, ctrl: Any, loop: _Loop) -> list[int | None]:
 
             def key(e: int, q2: int, k: Any = k, o: Any = o) -> tuple[Any, ...]:
                 k2, o2 = ctrl.step(list(k), list(o), None, int(obs[q2]))
-                return (q2, tuple(k2), tuple(o2) if sure else ())
+                return (q2, share(k2), share(o2) if sure else ())
 
             _environment(game, loop, c, q, key, offsets, dst)
             continue
@@ -246,7 +280,7 @@ def _exact(game: Game, ctrl: Any, loop: _Loop) -> list[int | None]:
                 if q2 is None:  # pragma: no cover - the controller's actions are enabled on K
                     raise InvalidArgumentError(f"the controller plays {mv.name!r}, disabled at {q}")
                 k2, o2 = ctrl.step(list(k), list(o), mv, int(obs[q2]))
-            t = loop.intern((q2, tuple(k2), tuple(o2) if sure else ()))
+            t = loop.intern((q2, share(k2), share(o2) if sure else ()))
             dist[t] = dist.get(t, 0) + p
         loop.choices[c].append(dist)
     return initial
@@ -268,6 +302,8 @@ def export_closed_loop_drn(
     mode: str = "paper",
     sensing_budget: int = DEFAULT_SENSING_BUDGET,
     max_configurations: int = DEFAULT_MAX_CONFIGURATIONS,
+    max_memory: int | None = None,
+    max_nodes: int | None = None,
 ) -> ClosedLoopExport:
     """Write the closed loop of a controller with ``game`` in Storm's DRN format.
 
@@ -282,6 +318,10 @@ def export_closed_loop_drn(
         mode: The controller: a progress mode of the composite controller, or ``"exact"``.
         sensing_budget: Node budget of one sensing search (composite controller).
         max_configurations: Budget on the closed loop's configurations.
+        max_memory: Budget in bytes on the export (default: 80% of physical memory): it
+            lowers the configurations' budget to what it holds (:func:`cost`).
+        max_nodes: Budget on the composite controller's machine (built here from a
+            solution; default that of :func:`sensynth.export_controller`).
 
     Returns:
         What was written (the text, the model type, the property to check with Storm).
@@ -297,9 +337,17 @@ def export_closed_loop_drn(
             f"export_closed_loop_drn(): mode {mode!r} is not one of {', '.join(MODES)}"
         )
     budget = natural(max_configurations, "export_closed_loop_drn()", "max_configurations")
-    loop = _Loop(budget)
+    if max_memory is not None:
+        natural(max_memory, "export_closed_loop_drn()", "max_memory")
+    loop = _Loop(budget, max_memory)
     if mode == "exact":
         from .exact import ExactController, ExactResult, controller_of, solve_exact
+
+        if max_nodes is not None:
+            raise InvalidArgumentError(
+                "export_closed_loop_drn(): max_nodes bounds the composite controller's "
+                "machine; the exact controller has none (bound max_configurations)"
+            )
 
         given = controller
         if given is None:
@@ -327,7 +375,10 @@ def export_closed_loop_drn(
         else:
             sol = solve(game) if controller is None else controller
             expect(sol, Solution, "export_closed_loop_drn()", "controller")
-            machine = export_controller(game, sol, mode=mode, sensing_budget=sensing_budget)
+            extra = {} if max_nodes is None else {"max_nodes": max_nodes}
+            machine = export_controller(
+                game, sol, mode=mode, sensing_budget=sensing_budget, **extra
+            )
         initial = _composite(game, machine, loop)
         name = mode
     return _write(game, loop, initial, name, path)
@@ -441,15 +492,29 @@ def storm_check(path: str | Path) -> bool:
 
     Raises:
         MissingDependencyError: stormpy is not installed.
+        FormatError: A missing file, a file that is not DRN or not a closed loop (no label
+            ``F``), or one Storm cannot read (its message, with the file).
     """
-    from .storm import quiet_storm, stormpy_module
+    from .storm import _file_error, _storm_message, drn_header, quiet_storm, stormpy_module
 
     sp = stormpy_module()
+    p = Path(path)
+    if not p.is_file():
+        raise FormatError(f"storm_check(): {p}: " + ("not found" if not p.exists() else "not a file"))
+    drn_header(p)  # a DRN file, or a FormatError naming it
     with quiet_storm(sp):
-        model = sp.build_model_from_drn(str(path))
+        try:
+            model = sp.build_model_from_drn(str(p))
+        except RuntimeError as e:
+            raise _file_error(p, e) from None
+        if "F" not in model.labeling.get_labels():
+            raise FormatError(f"storm_check(): {p}: no label F (not a closed loop of sensynth)")
         nondet = model.is_nondeterministic_model
         prop = sp.parse_properties(f'{"Pmin" if nondet else "P"}=? [GF "F"]')[0]
-        result = sp.model_checking(model, prop, only_initial_states=True)
+        try:
+            result = sp.model_checking(model, prop, only_initial_states=True)
+        except RuntimeError as e:  # pragma: no cover - Storm checks what it built
+            raise ModelError(f"storm_check(): {p}: {_storm_message(e)}") from None
         values = [float(result.get_value(int(s))) for s in model.initial_states]
     return all(abs(v - 1.0) < 1e-9 for v in values)
 

@@ -41,6 +41,7 @@ how random states are read in it, ``"adversarial"`` (``sure``) or ``"chance"``
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
@@ -159,7 +160,9 @@ def nature_as_of(objective: str) -> dict[str, str]:
 class ExactResult:
     """The verdicts of :func:`solve_exact` (None: not computed, or incomplete).
 
-    ``nature`` is ``"random"`` when the game has random states, else ``"none"``;
+    ``sure_implied``: ``sure`` is False because almost-sure winning is lost (a sure win would
+    be an almost-sure one), so the sure part was not run; ``order``: the parts in the order
+    they ran. ``nature`` is ``"random"`` when the game has random states, else ``"none"``;
     ``nature_as`` maps each verdict asked for (``sure``, ``almost_sure``) to how random
     states are read in it: ``"adversarial"`` (sure: as the environment's) or ``"chance"``
     (almost sure: each successor with a positive probability).
@@ -181,6 +184,8 @@ class ExactResult:
     almost_sure_controller: ExactController | None
     nature: str = "none"
     nature_as: dict[str, str] = field(default_factory=lambda: dict(NATURE_AS))
+    sure_implied: bool = False
+    order: tuple[str, ...] = ()
 
     @property
     def controller(self) -> ExactController | None:
@@ -192,7 +197,9 @@ class ExactResult:
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (the CLI's keys)."""
         skip = ("sure_controller", "almost_sure_controller")
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        out["order"] = list(self.order)
+        return out
 
 
 def solve_exact(
@@ -211,8 +218,15 @@ def solve_exact(
 
     Random states are adversarial for ``sure`` and chance for ``almost_sure`` (the result's
     ``nature`` and ``nature_as`` say so). Past a budget the result has ``complete=False``
-    and the unfinished verdicts are None. With ``objective="both"`` a sure win also answers
-    almost-sure (``almost_sure_implied``).
+    and the unfinished verdicts are None.
+
+    With ``objective="both"`` the two parts run one after the other, each with its own
+    ``max_sets`` and ``max_antichain`` (the antichain bounds the sure part only), so that one
+    that gives up leaves the other its answer. On a game with random states (a probabilistic
+    model, whose questions are almost-sure ones) almost-sure winning runs first, and when it
+    is lost so is sure winning (``sure_implied``); otherwise sure winning runs first, and a
+    sure win answers almost-sure too (``almost_sure_implied``). A ``time_limit`` bounds the
+    whole call: the first part gets at most three quarters of it, the second what is left.
     ``sensing_reduction=False`` keeps sensing as moves of the knowledge game (the unreduced
     construction, for comparison).
     """
@@ -239,35 +253,70 @@ def solve_exact(
             )
     if progress is not None and not callable(progress):
         raise InvalidArgumentError("solve_exact(): progress must be callable")
-    r = _core.solve_exact(
-        game.core,
-        bool(sensing),
-        objective,
-        mode,
-        max_sets,
-        max_antichain,
-        None if time_limit is None else float(time_limit),
-        progress,
-        bool(sensing_reduction),
-    )
-    sc, ac = r.sure_controller, r.almost_sure_controller
+
+    def run(part: str, limit: float | None) -> Any:
+        return _core.solve_exact(
+            game.core,
+            bool(sensing),
+            part,
+            mode,
+            max_sets,
+            max_antichain,
+            None if limit is None else float(limit),
+            progress,
+            bool(sensing_reduction),
+        )
+
+    start = time.perf_counter()
+    if objective != "both":
+        parts = [(objective, run(objective, time_limit))]
+    else:
+        first, second = ("almost-sure", "sure") if game.has_random else ("sure", "almost-sure")
+        r1 = run(first, None if time_limit is None else 0.75 * float(time_limit))
+        parts = [(first, r1)]
+        settled = (first == "sure" and r1.sure is True) or (
+            first == "almost-sure" and r1.almost_sure is False
+        )
+        if not settled:
+            left = None
+            if time_limit is not None:
+                # At least a moment: a small second part still answers within its first tick.
+                left = max(float(time_limit) - (time.perf_counter() - start), 1e-3)
+            parts.append((second, run(second, left)))
+    got = dict(parts)
+    rs, ra = got.get("sure"), got.get("almost-sure")
+    sure = None if rs is None else rs.sure
+    almost_sure = None if ra is None else ra.almost_sure
+    almost_sure_implied = objective == "both" and sure is True and ra is None
+    sure_implied = objective == "both" and almost_sure is False and rs is None
+    if almost_sure_implied:
+        almost_sure = True
+    if sure_implied:
+        sure = False
+    stops = [f"{part}: {r.stopped}" for part, r in parts if r.stopped]
+    if objective != "both" and stops:
+        stops = [parts[0][1].stopped]
+    sc = None if rs is None else rs.sure_controller
+    ac = None if ra is None else ra.almost_sure_controller
     return ExactResult(
-        sure=r.sure,
-        almost_sure=r.almost_sure,
+        sure=sure,
+        almost_sure=almost_sure,
         sensing=bool(sensing),
         objective=objective,
         mode=mode,
-        knowledge_sets=int(r.knowledge_sets),
-        antichain_max=int(r.antichain_max),
-        complete=bool(r.complete),
-        time_s=float(r.time_s),
-        stopped=r.stopped,
-        almost_sure_implied=bool(r.almost_sure_implied),
-        sensing_reduced=bool(r.sensing_reduced),
+        knowledge_sets=sum(int(r.knowledge_sets) for _, r in parts),
+        antichain_max=max(int(r.antichain_max) for _, r in parts),
+        complete=all(bool(r.complete) for _, r in parts),
+        time_s=time.perf_counter() - start if len(parts) > 1 else float(parts[0][1].time_s),
+        stopped="; ".join(stops) if stops else None,
+        almost_sure_implied=almost_sure_implied,
+        sensing_reduced=any(bool(r.sensing_reduced) for _, r in parts),
         sure_controller=None if sc is None else ExactController(game, sc),
         almost_sure_controller=None if ac is None else ExactController(game, ac),
         nature="random" if game.has_random else "none",
         nature_as=nature_as_of(objective),
+        sure_implied=sure_implied,
+        order=tuple(part for part, _ in parts),
     )
 
 

@@ -15,7 +15,9 @@ Every failure is an :class:`OutputError` whose message is one line naming the pa
 
 A command that writes several files writes them inside :func:`together`: each is written to
 its temporary file as above, but all are renamed into place only when the block ends without
-an error, so a failed command leaves none of them behind (and no temporary file).
+an error, so a failed command leaves none of them behind (and no temporary file). Special
+targets are written at the end too, before any rename: one that fails (``/dev/full``) leaves
+no regular target written.
 """
 
 from __future__ import annotations
@@ -87,15 +89,10 @@ def _discard(staged: list[_Staged]) -> None:
 
 
 def _commit(staged: list[_Staged]) -> None:
-    # Renames first (they do not fail on a checked directory), special targets last.
-    for i, s in enumerate(staged):
-        if s.tmp is None:
-            continue
-        try:
-            os.replace(s.tmp, s.target)
-        except OSError as e:
-            _discard(staged[i:])
-            raise OutputError(f"{s.target}: cannot write: {_reason(e)}") from None
+    # Special targets first: they are the writes that can still fail (/dev/full, a pipe whose
+    # reader is gone), and until they succeed no regular target has been touched; a failure
+    # removes every temporary file. The renames come last (they do not fail on a checked
+    # directory).
     for s in staged:
         if s.data is None:
             continue
@@ -104,6 +101,15 @@ def _commit(staged: list[_Staged]) -> None:
             with open(s.target, "wb" if binary else "w", encoding=None if binary else "utf-8") as f:
                 f.write(s.data)
         except OSError as e:
+            _discard(staged)
+            raise OutputError(f"{s.target}: cannot write: {_reason(e)}") from None
+    for i, s in enumerate(staged):
+        if s.tmp is None:
+            continue
+        try:
+            os.replace(s.tmp, s.target)
+        except OSError as e:
+            _discard(staged[i:])
             raise OutputError(f"{s.target}: cannot write: {_reason(e)}") from None
 
 

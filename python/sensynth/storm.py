@@ -1251,10 +1251,10 @@ def _check_path(path: Path) -> None:
         raise FormatError(f"{path}: not found" if not path.exists() else f"{path}: not a file")
     fmt = _format(path)
     if fmt not in ("prism", "jani", "drn"):
-        from .io import suffixes_of
-
+        suffix = path.suffix or "(no suffix)"
         raise FormatError(
-            f"{path}: not a Storm model file ({', '.join(suffixes_of('prism', 'jani', 'drn'))})"
+            f"{path}: unknown model format {suffix} (Storm's files: "
+            f"{', '.join(suffixes_of('prism', 'jani', 'drn'))})"
         )
 
 
