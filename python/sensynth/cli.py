@@ -285,6 +285,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         text = game.to_pgsolver()
         assert isinstance(text, str)
         write_text(args.pgsolver, text)
+    # solve answers with complete information: on a partially observed game (a POMDP) that
+    # is an upper bound, not the answer for a controller that sees only observations.
+    partial = _partially_observed(game)
+    observations = "ignored" if partial else "full"
     if args.json:
         _print_json(
             {
@@ -293,6 +297,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 "build_s": t1 - t0,
                 "solve_s": t2 - t1,
                 "initial_winning": sol.initial_winning,
+                "observations": observations,
                 "semantics": sol.semantics,
                 "win": [int(q) for q in sol.win.nonzero()[0]],
                 "rank": sol.rank.tolist(),
@@ -312,6 +317,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     t.add_row("rank layers", _fmt(sol.num_layers))
     t.add_row("initial states winning", _fmt(sol.initial_winning))
     t.add_row("Win₁", f"{sol.semantics} winning")
+    if partial:
+        t.add_row("observations", "ignored (complete information)")
     t.add_row("build (s)", _fmt(t1 - t0))
     t.add_row("solve (s)", _fmt(t2 - t1))
     con.print(t)
@@ -327,11 +334,31 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 ",".join(sol.allow(q)),
             )
         con.print(st)
+    if partial:
+        _say(
+            con,
+            f"[yellow]{game.num_states:,} states share {_num_observations(game):,} "
+            "observations; solve ignores them (it solves with complete information, an upper "
+            "bound): for a controller that sees only observations, run `sensynth exact`[/]",
+        )
     if not sol.initial_winning:
         _losing_lines(con, [game.state_name(int(q)) for q in sol.losing_initial])
     if args.pgsolver:
-        _say(con, f"PGSolver game written to {args.pgsolver}")
+        # PGSolver has no random nodes (docs/formats.md): say what the file then asks.
+        note = " (random states as the environment's: it poses the sure question)"
+        _say(con, f"PGSolver game written to {args.pgsolver}{note if game.has_random else ''}")
     return 0
+
+
+def _num_observations(game: Any) -> int:
+    import numpy as np
+
+    return int(len(np.unique(game.obs)))
+
+
+def _partially_observed(game: Any) -> bool:
+    """Do some states share an observation (a POMDP, a gridworld with hidden parts)?"""
+    return _num_observations(game) < int(game.num_states)
 
 
 ROWS = [
@@ -377,6 +404,9 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
             false_negative=args.false_negative,
             delay=args.delay,
         )
+    if args.gif_steps is not None and not args.gif:
+        raise _UsageError("argument --gif-steps: the frames of the animation; give --gif FILE.gif")
+    gif_steps = 100 if args.gif_steps is None else args.gif_steps
     if scenario.steps == 0 and (args.plot or args.gif):
         option = "--plot" if args.plot else "--gif"
         raise _UsageError(f"argument {option}: the run has 0 steps; give --steps 1 or more")
@@ -405,7 +435,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     if sim is not None and args.gif:
         from .gridworld.render import write_gif
 
-        frames = min(args.gif_steps, sim.steps)
+        frames = min(gif_steps, sim.steps)
         with _frame_progress(not args.json, frames) as progress:
             write_gif(result, args.gif, steps=frames, progress=progress)
     status = 0 if winnable else EXIT_NOT_WINNABLE
@@ -627,6 +657,37 @@ def _path_lines(game: Any, path: Any) -> list[str]:
     return out
 
 
+def _losing_explanation(game: Any, r: Any) -> list[str]:
+    """Why a verification is not almost sure: a loop that avoids F, or a stop on the way.
+
+    The core's losing path ends either in an end component that avoids F (its configurations
+    are listed) or at a losing stop: a configuration with no move at all (a dead end where
+    the controller has nothing to play, or a doomed state). The two read differently.
+    """
+    path = r.losing_loop
+    lines: list[str] = []
+    if r.loop_configurations:
+        lines.append(f"[red]{r.mode}: the environment can avoid F forever; path into the loop:[/]")
+        lines += ["  " + x for x in _path_lines(game, path)]
+        states = ", ".join(game.state_name(q) for q, _ in r.loop_configurations[:10])
+        lines.append(f"  looping true states: {states}")
+        return lines
+    end = path.steps[-1].state if path.steps else path.initial_state
+    where = "at the initial belief" if not path.steps else f"after {len(path.steps)} steps"
+    if bool(game.doomed[end]):
+        cause = f"the run can reach the doomed state {game.state_name(end)} ({where})"
+    elif r.counterexample is not None and len(r.counterexample.steps) <= len(path.steps):
+        cause = (
+            f"the run can stop at a dead end {where}: neither f_P nor f_S is defined there "
+            "(the dead end above), so no move keeps the task"
+        )
+    else:
+        cause = f"the run can stop {where} with no move that keeps the task"
+    lines.append(f"[red]{r.mode}: not almost sure: {cause}; path:[/]")
+    lines += ["  " + x for x in _path_lines(game, path)]
+    return lines
+
+
 def _cmd_verify(args: argparse.Namespace) -> int:
     from .verify import VERIFY_NATURE_AS, nature_of, verify
 
@@ -679,11 +740,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
             for line in _path_lines(game, r.counterexample):
                 _say(con, "  " + line)
         if r.almost_sure is False and r.losing_loop is not None:
-            _say(con, f"[red]{r.mode}: the environment can avoid F forever; path into the loop:[/]")
-            for line in _path_lines(game, r.losing_loop):
-                _say(con, "  " + line)
-            states = ", ".join(game.state_name(q) for q, _ in r.loop_configurations[:10])
-            _say(con, f"  looping true states: {states}")
+            for line in _losing_explanation(game, r):
+                _say(con, line)
         if not r.complete:
             _say(
                 con,
@@ -955,6 +1013,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_exact(args: argparse.Namespace) -> int:
     from .exact import solve_exact
 
+    if args.max_antichain is not None and (args.mode != "antichain" or args.objective == "almost-sure"):
+        why = "--mode explicit" if args.mode != "antichain" else "--objective almost-sure"
+        raise _UsageError(
+            f"argument --max-antichain: bounds the sure part's antichain, which {why} does "
+            "not build"
+        )
+    max_antichain = DEFAULT_MAX_ANTICHAIN if args.max_antichain is None else args.max_antichain
     game, sol, _ = _load_model(args)
     status = None
     if not args.json and sys.stderr.isatty():
@@ -976,7 +1041,7 @@ def _cmd_exact(args: argparse.Namespace) -> int:
             objective=args.objective,
             mode=args.mode,
             max_sets=args.max_sets,
-            max_antichain=args.max_antichain,
+            max_antichain=max_antichain,
             time_limit=args.time_limit,
             progress=progress,
         )
@@ -1173,7 +1238,6 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
     p.add_argument(
         "--gif-steps",
         type=_int_at_least(1),
-        default=100,
         metavar="N",
         help=_help("frames of the animation, at most the run's steps", 100, 1),
     )
@@ -1450,10 +1514,9 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument(
         "--max-antichain",
         type=_int_at_least(1),
-        default=DEFAULT_MAX_ANTICHAIN,
         metavar="N",
         help=_help(
-            "budget on the largest antichain of the sure part (antichain mode)",
+            "budget on the largest antichain of the sure part (--mode antichain)",
             f"{DEFAULT_MAX_ANTICHAIN:,}",
             1,
         ),
@@ -1520,7 +1583,8 @@ def _budget_hint(e: BudgetError, args: argparse.Namespace) -> str:
     """
     msg = str(e)
     options = []
-    if getattr(args, "max_states", None) is not None and "number of product states" in msg:
+    states = "number of product states" in msg or "(max_states)" in msg
+    if getattr(args, "max_states", None) is not None and states:
         options.append("--max-states")
     if hasattr(args, "max_memory") and "memory budget" in msg:
         options.append("--max-memory")

@@ -90,8 +90,33 @@ def _prob_arg(prob: Any) -> Any:
     """``prob`` for the core: None, or a float array (NaN where none is given)."""
     if prob is None:
         return None
-    p = np.asarray(prob)
-    return p if p.dtype.kind in "fiu" else np.asarray(prob, dtype=np.float64)
+    try:
+        p = np.asarray(prob)
+        return p if p.dtype.kind in "fiu" else np.asarray(prob, dtype=np.float64)
+    except (TypeError, ValueError):
+        # One line naming the parameter and the first value that is no number (not numpy's
+        # "could not convert string to float").
+        bad = next((v for v in _flat(prob) if not _is_number(v)), prob)
+        raise InvalidArgumentError(
+            f"prob: expected a number (or NaN) per transition, got {bad!r}"
+        ) from None
+
+
+def _flat(values: Any) -> list[Any]:
+    try:
+        return list(values)
+    except TypeError:
+        return [values]
+
+
+def _is_number(v: Any) -> bool:
+    if v is None or isinstance(v, (bool, np.bool_)):
+        return v is None
+    try:
+        float(v)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def _length(values: Any) -> int | None:

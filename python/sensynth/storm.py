@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -1354,13 +1353,10 @@ BYTES_PER_STATE = 200
 
 
 def physical_memory_budget() -> int | None:
-    """80% of physical memory in bytes (the core's default budget), if the system says."""
-    try:
-        pages = os.sysconf("SC_PHYS_PAGES")
-        size = os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
-        return None
-    return int(pages * size * 0.8) if pages > 0 and size > 0 else None
+    """80% of physical memory in bytes (the games' default budget), if the system says."""
+    from .game import default_memory_budget
+
+    return default_memory_budget()
 
 
 def check_model_memory(
