@@ -184,14 +184,14 @@ class _Reader:
         n = int(tok)
         if n <= 0:
             raise self.error(line, f"{key}: the count must be positive, got {n}")
-        if n > MAX_COUNT:
-            raise self.error(line, f"{key}: {n:,} is more than ids can number ({MAX_COUNT:,})")
         budget = physical_memory_budget() if self.max_memory is None else self.max_memory
         if budget is not None and n * BYTES_PER_NAME > budget:
             raise BudgetError(
                 f"{self.source}: line {line}: {key}: {n:,} {key} need about "
                 f"{_size(n * BYTES_PER_NAME)} to read, over the memory budget of {_size(budget)}"
             )
+        if n > MAX_COUNT:
+            raise self.error(line, f"{key}: {n:,} is more than ids can number ({MAX_COUNT:,})")
         return n
 
 
