@@ -337,7 +337,7 @@ def test_one_suffix_list_for_the_cli_and_the_readers(tmp_path, capsys):
 
 
 def test_a_drn_file_without_nr_choices_is_read(tmp_path):
-    game = ss.from_storm(write(tmp_path, "m.drn", drn("MDP", 2, MDP_BODY)), property="F \"goal\"")
+    game = ss.from_storm(write(tmp_path, "m.drn", drn("MDP", 2, MDP_BODY)), property='F "goal"')
     assert ss.solve(game).initial_winning is True
     assert game.sys_actions == ["#0", "#1"]  # no choice labels without @nr_choices
 

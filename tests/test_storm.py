@@ -308,7 +308,9 @@ def test_drn_jani_and_model_objects(sp, tmp_path):
     two = tmp_path / "two.jani"
     named = sp.parse_properties(f'"reach": {prop}; "safe": Pmax=? [G "safe"]', program)
     stormpy.io.export_jani_to_file(two, jani_model, named)
-    with pytest.raises(ss.InvalidArgumentError, match=r"2 properties \(0: 'reach', 1: 'safe'\); choose one"):
+    with pytest.raises(
+        ss.InvalidArgumentError, match=r"2 properties \(0: 'reach', 1: 'safe'\); choose one"
+    ):
         ss.from_storm(two)
     assert exact(ss.from_storm(two, property="reach")) is want
     assert exact(ss.from_storm(two, property="safe")) is True

@@ -598,9 +598,8 @@ def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
 
     The file is ``args.model``.
     """
-    from .solve import solve
-
     from .io import format_of
+    from .solve import solve
 
     path = args.model
     with _phase(_phase_factory(not args.json), "building and solving the game"):
@@ -1013,7 +1012,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_exact(args: argparse.Namespace) -> int:
     from .exact import solve_exact
 
-    if args.max_antichain is not None and (args.mode != "antichain" or args.objective == "almost-sure"):
+    if args.max_antichain is not None and (
+        args.mode != "antichain" or args.objective == "almost-sure"
+    ):
         why = "--mode explicit" if args.mode != "antichain" else "--objective almost-sure"
         raise _UsageError(
             f"argument --max-antichain: bounds the sure part's antichain, which {why} does "
@@ -1078,7 +1079,9 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     t.add_row("time (s)", _fmt(r.time_s))
     con.print(t)
     if not r.complete:
-        answered = [k for k, v in (("sure", r.sure), ("almost sure", r.almost_sure)) if v is not None]
+        answered = [
+            k for k, v in (("sure", r.sure), ("almost sure", r.almost_sure)) if v is not None
+        ]
         left = f"; answered: {', '.join(answered)}" if answered else ""
         _say(
             con,
@@ -1259,7 +1262,7 @@ def _model_options(p: argparse.ArgumentParser) -> None:
         metavar=("PROP", "NAME"),
         help='the qualitative property, in Storm\'s syntax (Pmax=? [ "notbad" U "goal" ], '
         "Pmax=? [ F correct=1 ]), or a property file (drone.props: ';'-separated, // "
-        "comments, \"name\": ...); then NAME, a property's name or index (0 is the first), "
+        'comments, "name": ...); then NAME, a property\'s name or index (0 is the first), '
         "picks one of several, as Storm's --prop does; default: the JANI file's only property",
     )
     p.add_argument(

@@ -500,7 +500,9 @@ def storm_check(path: str | Path) -> bool:
     sp = stormpy_module()
     p = Path(path)
     if not p.is_file():
-        raise FormatError(f"storm_check(): {p}: " + ("not found" if not p.exists() else "not a file"))
+        raise FormatError(
+            f"storm_check(): {p}: " + ("not found" if not p.exists() else "not a file")
+        )
     drn_header(p)  # a DRN file, or a FormatError naming it
     with quiet_storm(sp):
         try:

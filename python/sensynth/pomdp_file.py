@@ -231,9 +231,7 @@ def _probability(r: _Reader, value: float, line: int, what: str) -> float:
     return value
 
 
-def parse_pomdp(
-    text: str, *, source: str = "<string>", max_memory: int | None = None
-) -> PomdpFile:
+def parse_pomdp(text: str, *, source: str = "<string>", max_memory: int | None = None) -> PomdpFile:
     """Parse the text of a ``.pomdp`` file (see the module docstring).
 
     Raises:

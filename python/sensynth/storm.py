@@ -1145,7 +1145,9 @@ def drn_header(path: Path) -> dict[str, Any]:
                     key = None
                 elif key is not None:
                     if not (line.isdecimal() and line.isascii()):
-                        raise FormatError(f"{path}: line {n}: @{key}: expected a count, got {line!r}")
+                        raise FormatError(
+                            f"{path}: line {n}: @{key}: expected a count, got {line!r}"
+                        )
                     head[key] = int(line)
                     key = None
     except OSError as e:
@@ -1557,7 +1559,9 @@ def _storm_property_name(p: Any) -> str | None:
     return str(get()) if callable(get) else getattr(p, "name", None)
 
 
-def _property_of(prop: Any, props: list[Any], where: str, select: str | int | None = None) -> StormProperty:
+def _property_of(
+    prop: Any, props: list[Any], where: str, select: str | int | None = None
+) -> StormProperty:
     """The property asked for: given (text, file, parsed), else the model file's own."""
     if prop is None:
         if not props:
