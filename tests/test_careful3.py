@@ -119,10 +119,22 @@ def one_line_2(rc: int, err: str, *fragments: str) -> None:
 
 def test_a_prism_update_out_of_its_range_is_refused(tmp_path, capsys):
     path = write(tmp_path, "range.nm", OUT_OF_RANGE)
-    with pytest.raises(ss.ModelError, match="out-of-bounds value"):
+    with pytest.raises(ss.ModelError, match="Value 3 is out of range for variable x"):
         ss.from_storm(path, property='Pmax=? [F "goal"]')
     rc, _, err = run(capsys, "solve", path, "--property", 'Pmax=? [F "goal"]')
-    one_line_2(rc, err, "range.nm", "out-of-bounds")
+    one_line_2(rc, err, "range.nm", "out of range")
+
+
+#: Fifteen branches of 1/15: they sum to 1 in exact arithmetic only (the ATVA'20 grids).
+FIFTEENTHS = "dtmc\nmodule m\n  x : [0..15] init 0;\n  [] x=0 -> " + " + ".join(
+    f"1/15 : (x'={i})" for i in range(1, 16)
+) + ";\n  [] x>0 -> true;\nendmodule\nlabel \"goal\" = x>0;\n"
+
+
+def test_probabilities_summing_to_one_only_exactly_still_build(tmp_path):
+    # Storm's exploration checks would refuse this model; the range check must not.
+    game = ss.from_storm(write(tmp_path, "f.pm", FIFTEENTHS), property='P=? [F "goal"]')
+    assert ss.solve(game).initial_winning is True
 
 
 def test_a_drn_file_declaring_more_states_than_it_lists_is_refused(tmp_path, capsys):

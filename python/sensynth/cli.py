@@ -1012,10 +1012,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_exact(args: argparse.Namespace) -> int:
     from .exact import solve_exact
 
-    if args.max_antichain is not None and (
-        args.mode != "antichain" or args.objective == "almost-sure"
-    ):
-        why = "--mode explicit" if args.mode != "antichain" else "--objective almost-sure"
+    if args.sensing_as_moves and args.no_sensing:
+        raise _UsageError("argument --sensing-as-moves: there is no sensing (--no-sensing)")
+    if args.mode is not None and args.objective == "almost-sure":
+        raise _UsageError(
+            "argument --mode: how sure winning is computed; --objective almost-sure does not "
+            "compute it"
+        )
+    mode = "antichain" if args.mode is None else args.mode
+    if args.max_antichain is not None and (mode != "antichain" or args.objective == "almost-sure"):
+        why = "--mode explicit" if mode != "antichain" else "--objective almost-sure"
         raise _UsageError(
             f"argument --max-antichain: bounds the sure part's antichain, which {why} does "
             "not build"
@@ -1040,7 +1046,7 @@ def _cmd_exact(args: argparse.Namespace) -> int:
             sensing=not args.no_sensing,
             sensing_reduction=not args.sensing_as_moves,
             objective=args.objective,
-            mode=args.mode,
+            mode=mode,
             max_sets=args.max_sets,
             max_antichain=max_antichain,
             time_limit=args.time_limit,
@@ -1504,7 +1510,6 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument(
         "--mode",
         choices=["antichain", "explicit"],
-        default="antichain",
         help=_help("how sure winning is computed", "antichain"),
     )
     x.add_argument(
@@ -1569,6 +1574,39 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _repeated(
+    parser: argparse.ArgumentParser, argv: list[str], args: argparse.Namespace
+) -> str | None:
+    """A single-valued option given more than once (argparse keeps the last, silently)."""
+    sub = next(
+        (
+            a.choices[args.command]
+            for a in parser._actions
+            if isinstance(a, argparse._SubParsersAction) and args.command in a.choices
+        ),
+        None,
+    )
+    if sub is None:
+        return None
+    single = {
+        opt: a
+        for a in sub._actions
+        if not isinstance(a, (argparse._AppendAction, argparse._HelpAction))
+        for opt in a.option_strings
+    }
+    seen: set[int] = set()
+    for tok in argv:
+        if tok == "--":
+            break
+        action = single.get(tok.split("=", 1)[0])
+        if action is None:
+            continue
+        if id(action) in seen:
+            return tok.split("=", 1)[0]
+        seen.add(id(action))
+    return None
+
+
 def _input_of(args: argparse.Namespace) -> str | None:
     for key in ("file", "scenario", "model"):
         v = getattr(args, key, None)
@@ -1613,6 +1651,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as e:  # --help, --version and parse errors (already printed)
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
+    twice = _repeated(parser, list(sys.argv[1:] if argv is None else argv), args)
+    if twice is not None:
+        prog = f"sensynth {args.command}"
+        print(
+            f"{prog}: error: argument {twice}: given more than once (only the last would count)"
+            f" (see `{prog} --help`)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     try:
         return int(args.func(args))
     except _UsageError as e:

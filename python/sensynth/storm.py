@@ -1227,8 +1227,12 @@ def _expression_labels(
 def _build_program(sp: Any, program: Any, path: Path, formulas: Sequence[Any] = ()) -> Any:
     """Build a PRISM or JANI program with every label, choice label and state valuation.
 
-    Exploration checks are on, so an update that leaves its variable's range is an error
-    (as Storm's ``--buildchecks``), not a silently clipped or wrapped value.
+    Building the state valuations makes Storm refuse a value outside its variable's range
+    (an update ``x' = x + 1`` at the top of ``[0..2]``) instead of building a state with it.
+    Storm's full exploration checks (``set_exploration_checks``) would catch that too, but
+    they also refuse the field's own models whose probabilities sum to 1 only in exact
+    arithmetic (fifteen times 1/15 in doubles: the ATVA'20 grid family), which Storm's
+    command line builds.
     """
     if formulas:
         # One formula would also make its targets terminal (Storm's BuilderOptions does so
@@ -1239,7 +1243,6 @@ def _build_program(sp: Any, program: Any, path: Path, formulas: Sequence[Any] = 
     options.set_build_all_labels()
     options.set_build_choice_labels()
     options.set_build_state_valuations()
-    options.set_exploration_checks(True)
     try:
         model = sp.build_model(program, options=options)
     except RuntimeError as e:
