@@ -35,11 +35,12 @@ from typing import Any
 
 # name: (file under --ihp, constants, property)
 REACH = 'Pmax=? ["notbad" U "goal"]'
+GOAL = 'Pmax=? [F "goal"]'
 INSTANCES: dict[str, tuple[str, str, str]] = {
-    "crypt3": ("crypt/crypt3.prism", "", 'Pmax=? [F correct=1]'),
-    "crypt4": ("crypt/crypt4.prism", "", 'Pmax=? [F correct=1]'),
-    "crypt5": ("crypt/crypt5.prism", "", 'Pmax=? [F correct=1]'),
-    "crypt6": ("crypt/crypt6.prism", "", 'Pmax=? [F correct=1]'),
+    "crypt3": ("crypt/crypt3.prism", "", "Pmax=? [F correct=1]"),
+    "crypt4": ("crypt/crypt4.prism", "", "Pmax=? [F correct=1]"),
+    "crypt5": ("crypt/crypt5.prism", "", "Pmax=? [F correct=1]"),
+    "crypt6": ("crypt/crypt6.prism", "", "Pmax=? [F correct=1]"),
     "drone4-1": ("drone/drone4-1_explicit.prism", "", REACH),
     "drone4-2": ("drone/drone4-2_explicit.prism", "", REACH),
     "drone-N4-R1": ("drone/drone.prism", "N=4,R=1", REACH),
@@ -47,16 +48,17 @@ INSTANCES: dict[str, tuple[str, str, str]] = {
     "grid-sl": ("grid/4x4grid-sl.prism", "sl=0.1", 'Pmax=? [F "goal"]'),
     "grid-avoid": ("grid-avoid/4x4grid-avoid.prism", "", 'Pmax=? [!"bad" U "goal"]'),
     "grid-avoid-sl": ("grid-avoid/4x4grid-avoid-sl.prism", "sl=0.1", 'Pmax=? [!"bad" U "goal"]'),
-    "maze2": ("maze2/maze2.prism", "", 'Pmax=? [!"bad" U "goal"]'),
-    "maze2-sl": ("maze2/maze2-sl.prism", "sl=0.1", 'Pmax=? [!"bad" U "goal"]'),
+    "maze2": ("maze2/maze2.prism", "", REACH),
+    "maze2-sl": ("maze2/maze2-sl.prism", "sl=0.1", REACH),
     "network2": ("network/network2.prism", "K=2,T=3", "Pmax=? [F sched=0 & t=T-1 & k=K-1]"),
-    "nrp": ("nrp/nrp.prism", "", 'Pmax=? [F "unfair"]'),
+    "nrp-K4": ("nrp/nrp.prism", "K=4", 'Pmax=? [F "unfair"]'),
     "refuel06": ("refuel/refuel06_explicit.prism", "", REACH),
     "refuel08": ("refuel/refuel08_explicit.prism", "", REACH),
     "refuel-N6": ("refuel/refuel.prism", "N=6", REACH),
-    "samplerocks04": ("samplerocks/samplerocks04_explicit.prism", "", REACH),
-    "samplerocks08": ("samplerocks/samplerocks08_explicit.prism", "", REACH),
-    "samplerocks12": ("samplerocks/samplerocks12_explicit.prism", "", REACH),
+    "samplerocks04": ("samplerocks/samplerocks04_explicit.prism", "", GOAL),
+    "samplerocks08": ("samplerocks/samplerocks08_explicit.prism", "", GOAL),
+    "samplerocks12": ("samplerocks/samplerocks12_explicit.prism", "", GOAL),
+    "samplerocks-N4": ("samplerocks/samplerocks.prism", "N=4", GOAL),
     "running-example": ("running_example.prism", "", 'Pmax=? [F "goal"]'),
 }
 
@@ -95,7 +97,7 @@ def _child(cmd: list[str], timeout: float) -> tuple[dict[str, Any] | None, str, 
     lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
     if not lines:
         err = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        return None, f"exit {done.returncode}: {err[:90]}", wall
+        return None, f"exit {done.returncode}: {err[:200]}", wall
     return json.loads(lines[-1]), "ok", wall
 
 
@@ -168,13 +170,15 @@ def table(prism: list[dict[str, Any]], cassandra: list[dict[str, Any]], args: An
         s, st = r["sensynth"], r["storm"]
         d = s["doc"] or {}
         if s["doc"] is None:
-            sure = almost = s["status"]
+            # The command's one-line error, without the program and file names.
+            msg = s["status"].split("error: ", 1)[-1].replace(str(args.ihp) + "/", "")
+            sure, almost = f"error: {msg.split(': ', 1)[-1]}", ""
             complete, sets = "", ""
         else:
             sure, almost = verdict(d.get("sure")), verdict(d.get("almost_sure"))
             complete = "yes" if d.get("complete") else f"no ({d.get('stopped')})"
             sets = f"{d.get('knowledge_sets', 0):,}"
-        storm = verdict(st["doc"]["winning"]) if st["doc"] else st["status"]
+        storm = verdict(st["doc"]["winning"]) if st["doc"] else st["status"].split(": ", 1)[-1]
         storm_s = f"{st['wall']:.2f}" if st["doc"] else ""
         out.append(
             f"| {r['name']} | {r['constants'] or '—'} | `{r['property']}` | {sure} | {almost} | "
@@ -226,6 +230,9 @@ def main(argv: list[str] | None = None) -> int:
     cassandra = []
     if args.paynt is not None:
         cassandra = cassandra_rows(args.paynt / "cassandra" / "pomdp")
+    if args.out is not None:
+        raw_rows = {"prism": prism, "cassandra": cassandra}
+        args.out.with_suffix(".json").write_text(json.dumps(raw_rows, indent=1), encoding="utf-8")
     text = table(prism, cassandra, args)
     if args.out is None:
         print(text, end="")

@@ -126,9 +126,11 @@ def test_a_prism_update_out_of_its_range_is_refused(tmp_path, capsys):
 
 
 #: Fifteen branches of 1/15: they sum to 1 in exact arithmetic only (the ATVA'20 grids).
-FIFTEENTHS = "dtmc\nmodule m\n  x : [0..15] init 0;\n  [] x=0 -> " + " + ".join(
-    f"1/15 : (x'={i})" for i in range(1, 16)
-) + ";\n  [] x>0 -> true;\nendmodule\nlabel \"goal\" = x>0;\n"
+FIFTEENTHS = (
+    "dtmc\nmodule m\n  x : [0..15] init 0;\n  [] x=0 -> "
+    + " + ".join(f"1/15 : (x'={i})" for i in range(1, 16))
+    + ';\n  [] x>0 -> true;\nendmodule\nlabel "goal" = x>0;\n'
+)
 
 
 def test_probabilities_summing_to_one_only_exactly_still_build(tmp_path):
