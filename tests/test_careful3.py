@@ -579,3 +579,12 @@ def test_pgsolver_says_how_it_wrote_random_states(tmp_path, capsys):
     rc, text, _ = run(capsys, "solve", str(DATA / "mdp.nm"), "--constants", "N=3",
                       "--property", 'Pmax=? [F "goal"]', "--pgsolver", str(out))  # fmt: skip
     assert rc == 0 and out.exists() and "sure question" in text
+
+
+def test_a_uniform_or_identity_matrix_is_budgeted_not_built_dense():
+    # T: a identity on |S| states took |S|² entries; T: a uniform is checked before it is built.
+    big = TINY_POMDP.replace("states: 2", "states: 20000").replace("target: 1", "target: 19999")
+    pf = parse_pomdp(big)
+    assert pf.transition[(0, 7)] == {7: 1.0}
+    with pytest.raises(ss.BudgetError, match="line 4: T: 400,000,000 probabilities"):
+        parse_pomdp(big.replace("T: go\nidentity", "T: go\nuniform"), max_memory=10**9)

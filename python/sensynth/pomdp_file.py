@@ -63,6 +63,8 @@ TOLERANCE = 1e-5
 #: Bytes that one state, action or observation of a file takes while it is read (names,
 #: the start distribution, the rows), for the memory budget checked before allocating.
 BYTES_PER_NAME = 120
+#: Bytes one stored probability takes (an entry of a row's dict).
+BYTES_PER_ENTRY = 100
 #: Ids are unsigned 32-bit integers in the core.
 MAX_COUNT = 2**32 - 1
 _COUNT = re.compile(r"[0-9]+")
@@ -193,6 +195,15 @@ class _Reader:
         if n > MAX_COUNT:
             raise self.error(line, f"{key}: {n:,} is more than ids can number ({MAX_COUNT:,})")
         return n
+
+    def entries(self, n: int, what: str, line: int) -> None:
+        """Refuse ``n`` probabilities (a ``uniform`` matrix) that the memory budget cannot hold."""
+        budget = physical_memory_budget() if self.max_memory is None else self.max_memory
+        if budget is not None and n * BYTES_PER_ENTRY > budget:
+            raise BudgetError(
+                f"{self.source}: line {line}: {what} {n:,} probabilities need about "
+                f"{_size(n * BYTES_PER_ENTRY)}, over the memory budget of {_size(budget)}"
+            )
 
 
 def _names(r: _Reader, key: str, line: int) -> list[str]:
@@ -416,6 +427,7 @@ def _matrix_entry(
     elif row_ids is not None:
         if word == "uniform":
             r.take("uniform")
+            r.entries(len(acts) * len(row_ids) * len(cols), name, line)
             row_vals = [1.0 / len(cols)] * len(cols)
         else:
             row_vals = [_probability(r, v, vl, name) for v, vl in _values(r, len(cols), name, line)]
@@ -426,19 +438,29 @@ def _matrix_entry(
     else:
         if word == "uniform":
             r.take("uniform")
-            matrix = [[1.0 / len(cols)] * len(cols) for _ in rows]
-        elif word == "identity":
+            r.entries(len(acts) * len(rows) * len(cols), name, line)
+            for a in acts:
+                for s in range(len(rows)):
+                    table[(a, s)] = dict.fromkeys(range(len(cols)), 1.0 / len(cols))
+                    lines[(a, s)] = line
+            return
+        if word == "identity":
             r.take("identity")
             if key != "T":
                 raise r.error(nxt[1] if nxt else line, "O: identity is not defined for O")
-            matrix = [[1.0 if i == j else 0.0 for j in range(len(cols))] for i in range(len(rows))]
-        else:
-            flat = _values(r, len(rows) * len(cols), name, line)
-            w = len(cols)
-            matrix = [
-                [_probability(r, v, vl, name) for v, vl in flat[i * w : (i + 1) * w]]
-                for i in range(len(rows))
-            ]
+            r.entries(len(acts) * len(rows), name, line)
+            # Row by row: the dense |S| x |S| matrix of before took |S|² entries.
+            for a in acts:
+                for s in range(len(rows)):
+                    table[(a, s)] = {s: 1.0}
+                    lines[(a, s)] = line
+            return
+        flat = _values(r, len(rows) * len(cols), name, line)
+        w = len(cols)
+        matrix = [
+            [_probability(r, v, vl, name) for v, vl in flat[i * w : (i + 1) * w]]
+            for i in range(len(rows))
+        ]
         for a in acts:
             for s, values in enumerate(matrix):
                 table[(a, s)] = {c: p for c, p in enumerate(values) if p > 0}
