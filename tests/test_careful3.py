@@ -588,3 +588,13 @@ def test_a_uniform_or_identity_matrix_is_budgeted_not_built_dense():
     assert pf.transition[(0, 7)] == {7: 1.0}
     with pytest.raises(ss.BudgetError, match="line 4: T: 400,000,000 probabilities"):
         parse_pomdp(big.replace("T: go\nidentity", "T: go\nuniform"), max_memory=10**9)
+
+
+def test_verify_refuses_composite_options_with_an_exact_controller():
+    game = ss.load(EXAMPLES / "game.json")
+    r = ss.solve_exact(game, objective="almost-sure")
+    assert ss.verify(game, controller=r).almost_sure is True
+    with pytest.raises(ss.InvalidArgumentError, match="mode='rank' is an option of the composite"):
+        ss.verify(game, controller=r, mode="rank")
+    with pytest.raises(ss.InvalidArgumentError, match="sensing_budget=5"):
+        ss.verify(game, controller=r, sensing_budget=5)

@@ -133,6 +133,12 @@ def verify(
         from .exact import controller_of
 
         ctrl = controller_of(game, controller, "verify()")
+        if mode != "paper" or sensing_budget != DEFAULT_SENSING_BUDGET:
+            what = f"mode={mode!r}" if mode != "paper" else f"sensing_budget={sensing_budget!r}"
+            raise InvalidArgumentError(
+                f"verify(): {what} is an option of the composite controller; an exact "
+                "controller has neither (its mode is exact-sure or exact-almost-sure)"
+            )
         if solution is not None:
             raise InvalidArgumentError(
                 "verify(): give a solution (the composite controller) or an exact controller, "
