@@ -5,15 +5,20 @@ Commands: ``solve`` a game file, ``wumpus`` (the paper's experiment), ``run`` a 
 standalone Python module, DOT), ``exact`` (the exact partial-information solution) and
 ``sweep`` (a job over the product of axes, locally or on Ray).
 
-Exit statuses: 0 done; 2 bad input (an option out of range, a file that cannot be read or
-written, a malformed model, a budget exceeded), always with one line on stderr naming the
-option or file and what is wrong; 3 the model is not winnable (the initial belief holds states
+Exit statuses: 0 done (a run of ``exact`` or ``verify`` stopped by its own budget is a
+result: its unfinished verdicts are unknown, ``complete`` is false); 2 bad input (an option
+out of range or given where it has no use, a file that cannot be read or written, a malformed
+model, a budget on the model or an output exceeded), always with one line on stderr naming
+the option or file and what is wrong; 3 the model is not winnable (the initial belief holds states
 outside Win₁; ``run``, ``wumpus``, ``verify`` and ``sensors`` report the losing initial states
 and do not simulate); 130 interrupted.
 
 Every option is checked by type and range while the arguments are parsed, and output paths
 (``--plot``, ``--gif``, ``--pgsolver``) are checked before any work starts, so a long run
-never fails at its end for a mistyped file name.
+never fails at its end for a mistyped file name. An option that would be ignored (given for a
+file or a mode that has no use for it, or a single-valued option given twice) is refused.
+Model files are read through the one suffix dispatch of :mod:`sensynth.io`
+(:func:`~sensynth.io.load_model`).
 """
 
 from __future__ import annotations
