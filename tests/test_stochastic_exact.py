@@ -276,7 +276,8 @@ def test_nature_resolves_what_randomisation_cannot_alone():
     g.sensors = [({0}, None)]
     game = to_game(g)
     r = ss.solve_exact(game, objective="both")
-    assert r.sure is True and r.almost_sure is True and r.almost_sure_implied
+    # With random states almost-sure winning runs first (#31), then sure winning.
+    assert r.sure is True and r.almost_sure is True and r.order == ("almost-sure", "sure")
 
 
 def biased_coin(p: float) -> ss.Game:

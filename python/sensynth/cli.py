@@ -926,6 +926,9 @@ def _export_closed_loop(
             "choices": ex.num_choices,
             "configurations": ex.configurations,
             "property": ex.property,
+            # The budget said before the exploration started, and its estimated cost.
+            "max_configurations": most,
+            "estimated_bytes": {"drn": drn_bytes, "memory": memory},
         },
         "files": {path: len(text.encode()) for path, text in texts},
     }
