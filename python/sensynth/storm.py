@@ -1352,9 +1352,11 @@ def _check_prism_type(sp: Any, program: Any, path: Path) -> None:
 
 
 #: Bytes per transition and per state that the conversion of a Storm model into a game takes
-#: (Python lists while reading, then the game's arrays), measured on the field's models.
-BYTES_PER_TRANSITION = 160
-BYTES_PER_STATE = 200
+#: (Python lists while reading, the state names, then the game's arrays): the peak measured
+#: with tracemalloc was 750 bytes per transition on drone4-2 and 360 on samplerocks08
+#: (ATVA'20), names included.
+BYTES_PER_TRANSITION = 500
+BYTES_PER_STATE = 1000
 
 
 def physical_memory_budget() -> int | None:
