@@ -49,7 +49,7 @@ INSTANCES: dict[str, tuple[str, str, str]] = {
     "grid-avoid": ("grid-avoid/4x4grid-avoid.prism", "", 'Pmax=? [!"bad" U "goal"]'),
     "grid-avoid-sl": ("grid-avoid/4x4grid-avoid-sl.prism", "sl=0.1", 'Pmax=? [!"bad" U "goal"]'),
     "maze2": ("maze2/maze2.prism", "", REACH),
-    "maze2-sl": ("maze2/maze2-sl.prism", "sl=0.1", REACH),
+    "maze2-sl": ("maze2/maze2-sl.prism", "sl=0.1", GOAL),
     "network2": ("network/network2.prism", "K=2,T=3", "Pmax=? [F sched=0 & t=T-1 & k=K-1]"),
     "nrp-K4": ("nrp/nrp.prism", "K=4", 'Pmax=? [F "unfair"]'),
     "refuel06": ("refuel/refuel06_explicit.prism", "", REACH),
