@@ -1,14 +1,17 @@
 """The field's own models, run as a new user runs them: sensynth's verdicts beside stormpy's.
 
-    python bench/field_models.py --ihp DIR [--paynt DIR] [--time-limit 20] [--storm-timeout 30]
-                                 [--only crypt3 drone4-1 ...] [--out FILE.md]
+    python bench/field_models.py [--ihp DIR] [--paynt DIR] [--storm-tests DIR] [--time-limit 20]
+                                 [--storm-timeout 30] [--only crypt3 drone4-1 ...] [--out FILE.md]
 
 The models are not shipped with sensynth; fetch them first:
 
 - ``--ihp``: the ``models`` folder of moves-rwth/indefinite-horizon-pomdps (the nine ATVA'20
   families: crypt, drone, grid, grid-avoid, maze2, network, nrp, refuel, samplerocks);
 - ``--paynt``: the ``models`` folder of randriu/synthesis (PAYNT): its ``cassandra/pomdp``
-  files are read (they carry rewards, no target, so only the reading is timed).
+  files are read (they carry rewards, no target, so only the reading is timed);
+- ``--storm-tests``: Storm's ``resources/examples/testfiles`` (moves-rwth/storm): every DTMC,
+  MDP and POMDP file there is read and asked the reachability of its first label, beside
+  Storm's value (:func:`storm_test_worker`).
 
 Each PRISM instance runs the command a user would type, in a child process with a wall-clock
 limit: ``sensynth exact FILE --constants ... --property ... --time-limit S --json`` (both
@@ -82,6 +85,69 @@ def storm_worker(path: str, constants: str, prop_text: str, lookahead: int) -> N
     winning = bool(search.analyze_for_initial_states(lookahead))
     seconds = time.perf_counter() - t0
     print(json.dumps({"winning": winning, "seconds": seconds}), flush=True)
+
+
+def storm_test_worker(path: str) -> None:
+    """Child process: one of Storm's test files, read by sensynth and checked by Storm.
+
+    The question is reachability of the file's first label other than ``init`` and
+    ``deadlock``: ``P=? [F "l"]`` on a DTMC, ``Pmax=? [F "l"]`` otherwise. On a DTMC or an MDP
+    sensynth's complete-information answer is exact, so it must be "yes" iff Storm's value is
+    1; on a POMDP sensynth's almost-sure verdict is reported (Storm's value is not computed).
+    """
+    import stormpy
+
+    import sensynth as ss
+    from sensynth.storm import load_storm_model
+
+    out: dict[str, Any] = {}
+    try:
+        model, _ = load_storm_model(path)
+    except ss.SensynthError as e:
+        print(json.dumps({"error": f"{type(e).__name__}: {str(e).split(': ', 1)[-1]}"}))
+        return
+    kind = str(model.model_type).split(".")[-1]
+    labels = sorted(set(model.labeling.get_labels()) - {"init", "deadlock"})
+    out |= {"kind": kind, "states": int(model.nr_states)}
+    if not labels:
+        print(json.dumps(out | {"note": "no label to ask about"}))
+        return
+    op = "P" if kind == "DTMC" else "Pmax"
+    prop = f'{op}=? [F "{labels[0]}"]'
+    out["property"] = prop
+    t0 = time.perf_counter()
+    try:
+        game = ss.from_storm(path, property=prop)
+        if kind == "POMDP":
+            r = ss.solve_exact(game, objective="almost-sure", time_limit=20)
+            out["sensynth"] = r.almost_sure
+        else:
+            out["sensynth"] = bool(ss.solve(game).initial_winning)
+    except ss.SensynthError as e:
+        out["sensynth_error"] = f"{type(e).__name__}: {str(e).split(': ', 1)[-1]}"
+    out["sensynth_s"] = time.perf_counter() - t0
+    if kind != "POMDP":
+        formula = stormpy.parse_properties(prop)[0]
+        result = stormpy.model_checking(model, formula, only_initial_states=True)
+        values = [float(result.get_value(int(s))) for s in model.initial_states]
+        out["storm_value"] = min(values)
+    print(json.dumps(out), flush=True)
+
+
+def storm_test_rows(folder: Path) -> list[dict[str, Any]]:
+    """Every DTMC, MDP and POMDP test file of Storm's (``resources/examples/testfiles``)."""
+    from sensynth.io import STORM_FORMATS, format_of
+
+    rows = []
+    for sub in ("dtmc", "mdp", "pomdp"):
+        for f in sorted((folder / sub).glob("*")):
+            if format_of(f) not in STORM_FORMATS:
+                continue
+            doc, status, wall = _child(
+                [sys.executable, __file__, "--storm-test-worker", str(f)], 60
+            )
+            rows.append({"name": f"{sub}/{f.name}", "doc": doc, "status": status, "wall": wall})
+    return rows
 
 
 def _child(cmd: list[str], timeout: float) -> tuple[dict[str, Any] | None, str, float]:
@@ -212,28 +278,73 @@ def table(prism: list[dict[str, Any]], cassandra: list[dict[str, Any]], args: An
     return "\n".join(out) + "\n"
 
 
+def storm_test_table(rows: list[dict[str, Any]]) -> str:
+    """Storm's test files: what sensynth read, its verdict, Storm's value."""
+    if not rows:
+        return ""
+    out = [
+        "",
+        "Storm's own test files (`resources/examples/testfiles/{dtmc,mdp,pomdp}`): reachability "
+        "of the first label; on a DTMC or MDP sensynth's answer must be yes iff Storm's value "
+        "is 1.",
+        "",
+        "| file | type | states | property | sensynth | Storm's value | agree |",
+        "|---|---|---:|---|---|---:|---|",
+    ]
+    agree = disagree = 0
+    for r in rows:
+        d = r["doc"]
+        if d is None:
+            out.append(f"| {r['name']} | | | | {r['status']} | | |")
+            continue
+        if "error" in d:
+            out.append(f"| {r['name']} | | | | refused: {d['error'][:110]} | | |")
+            continue
+        verdict_ = d.get("sensynth")
+        shown = d.get("sensynth_error") or ("—" if verdict_ is None else verdict(verdict_))
+        value = d.get("storm_value")
+        same = ""
+        if value is not None and verdict_ is not None:
+            ok = verdict_ == (value >= 1 - 1e-9)
+            agree += ok
+            disagree += not ok
+            same = "yes" if ok else "**no**"
+        out.append(
+            f"| {r['name']} | {d.get('kind', '')} | {d.get('states', '')} | "
+            f"`{d.get('property', d.get('note', ''))}` | {shown} | "
+            f"{'' if value is None else f'{value:.6g}'} | {same} |"
+        )
+    out += ["", f"Agreements with Storm's value: {agree}; disagreements: {disagree}."]
+    return "\n".join(out) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the instances; print (or write) the table."""
     raw = sys.argv[1:] if argv is None else argv
+    if raw[:1] == ["--storm-test-worker"]:
+        storm_test_worker(raw[1])
+        return 0
     if raw[:1] == ["--storm-worker"]:
         storm_worker(raw[1], raw[2], raw[3], int(raw[4]))
         return 0
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--ihp", type=Path, required=True, help="indefinite-horizon-pomdps/models")
+    p.add_argument("--ihp", type=Path, help="indefinite-horizon-pomdps/models")
     p.add_argument("--paynt", type=Path, help="randriu/synthesis models folder")
     p.add_argument("--time-limit", type=float, default=20.0, help="sensynth's --time-limit")
     p.add_argument("--storm-timeout", type=float, default=30.0, help="Storm's wall-clock limit")
+    p.add_argument("--storm-tests", type=Path, help="Storm's resources/examples/testfiles folder")
     p.add_argument("--only", nargs="+", choices=sorted(INSTANCES), help="these instances only")
     p.add_argument("--out", type=Path, help="write the table here (default: stdout)")
     args = p.parse_args(raw)
-    prism = prism_rows(args.ihp, args.only or list(INSTANCES), args)
+    prism = [] if args.ihp is None else prism_rows(args.ihp, args.only or list(INSTANCES), args)
     cassandra = []
     if args.paynt is not None:
         cassandra = cassandra_rows(args.paynt / "cassandra" / "pomdp")
+    tests = [] if args.storm_tests is None else storm_test_rows(args.storm_tests)
     if args.out is not None:
-        raw_rows = {"prism": prism, "cassandra": cassandra}
+        raw_rows = {"prism": prism, "cassandra": cassandra, "storm_tests": tests}
         args.out.with_suffix(".json").write_text(json.dumps(raw_rows, indent=1), encoding="utf-8")
-    text = table(prism, cassandra, args)
+    text = table(prism, cassandra, args) + storm_test_table(tests)
     if args.out is None:
         print(text, end="")
     else:
