@@ -1401,15 +1401,16 @@ def _valuation_names(model: Any) -> list[str] | None:
     sv = model.state_valuations
     n = int(model.nr_states)
     raw = [sv.to_string(s, pretty=False).strip("[]").split("\t") for s in range(n)]
-    pretty = [sv.to_string(s).strip("[]").split("\t") for s in range(n)]
     if not raw:
         return []
     width = len(raw[0])
-    # Storm prints a true Boolean as an empty token: its name comes from a state where the
-    # variable is false ("!name"), else from the variables no other position names.
+    # The names come from the pretty form of the first states (one call per state more only
+    # until every position is named). Storm prints a true Boolean as an empty token there: its
+    # name comes from a state where it is false ("!name"), else from the variables that no
+    # other position names.
     names: list[str | None] = [None] * width
     for s in range(n):
-        for j, tok in enumerate(pretty[s][:width]):
+        for j, tok in enumerate(sv.to_string(s).strip("[]").split("\t")[:width]):
             tok = tok.lstrip("& ").strip()
             if names[j] is None and tok:
                 names[j] = tok.lstrip("!").split("=")[0]
