@@ -598,3 +598,16 @@ def test_verify_refuses_composite_options_with_an_exact_controller():
         ss.verify(game, controller=r, mode="rank")
     with pytest.raises(ss.InvalidArgumentError, match="sensing_budget=5"):
         ss.verify(game, controller=r, sensing_budget=5)
+
+
+def test_max_memory_reaches_the_product_of_an_ltl_property(tmp_path):
+    # The model itself is tiny; the product with GF's automaton is what the budget refuses.
+    pm = write(tmp_path, "dice.pm", DICE)
+    game = ss.from_storm(pm, property='P=? [GF "done"]', max_memory=2**30)
+    assert ss.solve(game).initial_winning is True
+    with pytest.raises(ss.BudgetError, match="memory budget"):
+        ss.storm.game_of_model(
+            ss.storm.explicit_model(ss.storm.load_storm_model(pm)[0], source=pm),
+            'P=? [GF "done"]',
+            max_memory=64,
+        )

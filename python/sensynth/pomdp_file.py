@@ -725,7 +725,7 @@ def read_pomdp(
             else 'Pmax=? [F "target"]'
         )
     p = _property_of(property, [], str(source), select)
-    return game_of_model(model, p, sensors=sensors, max_states=max_states)
+    return game_of_model(model, p, sensors=sensors, max_states=max_states, max_memory=max_memory)
 
 
 __all__ = ["PomdpFile", "TOLERANCE", "parse_pomdp", "pomdp_model", "read_pomdp"]

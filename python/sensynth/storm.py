@@ -831,6 +831,7 @@ def game_of_model(
     *,
     sensors: Sequence[str] = (),
     max_states: int | None = None,
+    max_memory: int | None = None,
 ) -> Game:
     """The Büchi game of ``model`` for the qualitative question "``prop`` = 1?".
 
@@ -848,6 +849,8 @@ def game_of_model(
             reveals whether the label holds, enabled everywhere.
         max_states: Budget on the game's states: the explicit game's (checked before it is
             built), or the product's (LTL properties).
+        max_memory: Budget in bytes on the product's memory (LTL properties; default: 80%
+            of physical memory).
 
     Raises:
         SpecError: An unknown label, an unsupported property (see :func:`parse_property`),
@@ -924,7 +927,7 @@ def game_of_model(
         )
     props = list(masks)
     arena = Arena.from_arrays(**arrays, props=props, labels=masks, sensors=sens)
-    return product(arena, f.ltl(names), max_states=max_states)
+    return product(arena, f.ltl(names), max_states=max_states, max_memory=max_memory)
 
 
 def _arrays(model: ExplicitModel, lay: _Layout, absorbing: np.ndarray, who: str) -> dict[str, Any]:
@@ -1674,7 +1677,7 @@ def from_storm(
         model, props = load_storm_model(source, constants=constants)
         p = _property_of(property, props, where, select)
     em = explicit_model(model, source=where, max_memory=max_memory)
-    return game_of_model(em, p, sensors=sensors, max_states=max_states)
+    return game_of_model(em, p, sensors=sensors, max_states=max_states, max_memory=max_memory)
 
 
 __all__ = [
