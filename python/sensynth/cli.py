@@ -5,15 +5,20 @@ Commands: ``solve`` a game file, ``wumpus`` (the paper's experiment), ``run`` a 
 standalone Python module, DOT), ``exact`` (the exact partial-information solution) and
 ``sweep`` (a job over the product of axes, locally or on Ray).
 
-Exit statuses: 0 done; 2 bad input (an option out of range, a file that cannot be read or
-written, a malformed model, a budget exceeded), always with one line on stderr naming the
-option or file and what is wrong; 3 the model is not winnable (the initial belief holds states
+Exit statuses: 0 done (a run of ``exact`` or ``verify`` stopped by its own budget is a
+result: its unfinished verdicts are unknown, ``complete`` is false); 2 bad input (an option
+out of range or given where it has no use, a file that cannot be read or written, a malformed
+model, a budget on the model or an output exceeded), always with one line on stderr naming
+the option or file and what is wrong; 3 the model is not winnable (the initial belief holds states
 outside Win₁; ``run``, ``wumpus``, ``verify`` and ``sensors`` report the losing initial states
 and do not simulate); 130 interrupted.
 
 Every option is checked by type and range while the arguments are parsed, and output paths
 (``--plot``, ``--gif``, ``--pgsolver``) are checked before any work starts, so a long run
-never fails at its end for a mistyped file name.
+never fails at its end for a mistyped file name. An option that would be ignored (given for a
+file or a mode that has no use for it, or a single-valued option given twice) is refused.
+Model files are read through the one suffix dispatch of :mod:`sensynth.io`
+(:func:`~sensynth.io.load_model`).
 """
 
 from __future__ import annotations
@@ -46,6 +51,11 @@ INT_MAX = 2**63 - 1
 MAX_SIZE = 256
 #: Figures are rounded to this many significant digits (JSON and tables alike).
 DIGITS = 4
+#: The exact solver's default antichain budget (the core's; kept here so that ``--help``
+#: needs no import of the core).
+DEFAULT_MAX_ANTICHAIN = 200_000
+#: Default budget on the nodes of ``export``'s controller machine.
+DEFAULT_MAX_NODES = 1_000_000
 
 Phase = Callable[[str], AbstractContextManager[Any]]
 
@@ -195,6 +205,14 @@ def _json_ready(v: Any) -> Any:
     return v
 
 
+def _bytes(n: float) -> str:
+    """A byte count for people (``148 MiB``)."""
+    for unit, k in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= k:
+            return f"{n / k:.3g} {unit}"
+    return f"{int(n)} bytes"
+
+
 def _print_json(doc: Any) -> None:
     print(json.dumps(_json_ready(doc)))
 
@@ -319,6 +337,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         text = game.to_pgsolver()
         assert isinstance(text, str)
         write_text(args.pgsolver, text)
+    # solve answers with complete information: on a partially observed game (a POMDP) that
+    # is an upper bound, not the answer for a controller that sees only observations.
+    partial = _partially_observed(game)
+    observations = "ignored" if partial else "full"
     if args.json:
         doc: dict[str, Any] = {
             "states": game.num_states,
@@ -326,6 +348,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "build_s": t1 - t0,
             "solve_s": t2 - t1,
             "initial_winning": sol.initial_winning,
+            "observations": observations,
             "semantics": sol.semantics,
             "win": [int(q) for q in sol.win.nonzero()[0]],
             "rank": sol.rank.tolist(),
@@ -351,6 +374,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     t.add_row("rank layers", _fmt(sol.num_layers))
     t.add_row("initial states winning", _fmt(sol.initial_winning))
     t.add_row("Win₁", f"{sol.semantics} winning")
+    if partial:
+        t.add_row("observations", "ignored (complete information)")
     t.add_row("build (s)", _fmt(t1 - t0))
     t.add_row("solve (s)", _fmt(t2 - t1))
     if vals is not None:
@@ -380,10 +405,19 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 row.append(f"[{vals.lo[q]:.6g}, {vals.hi[q]:.6g}]")
             st.add_row(*row)
         con.print(st)
+    if partial:
+        _say(
+            con,
+            f"[yellow]{game.num_states:,} states share {_num_observations(game):,} "
+            "observations; solve ignores them (it solves with complete information, an upper "
+            "bound): for a controller that sees only observations, run `sensynth exact`[/]",
+        )
     if not sol.initial_winning:
         _losing_lines(con, [game.state_name(int(q)) for q in sol.losing_initial])
     if args.pgsolver:
-        _say(con, f"PGSolver game written to {args.pgsolver}")
+        # PGSolver has no random nodes (docs/formats.md): say what the file then asks.
+        note = " (random states as the environment's: it poses the sure question)"
+        _say(con, f"PGSolver game written to {args.pgsolver}{note if game.has_random else ''}")
     return 0
 
 
@@ -413,12 +447,15 @@ def _value_reading(game: Any) -> str:
 
 def _threshold_of(args: argparse.Namespace) -> tuple[str, float] | None:
     """The quantitative threshold of a Storm property (``P>=0.9 [...]``), if any."""
-    text = getattr(args, "property", None)
-    if not text or not _is_model_file(args.file):
-        return None
-    from .storm import parse_property
+    given = getattr(args, "property", None)
+    from .io import format_of
 
-    return parse_property(text).threshold
+    if not given or format_of(args.file) not in ("prism", "jani", "drn"):
+        return None
+    from .storm import read_properties, select_property
+
+    select = given[1] if len(given) > 1 else None
+    return select_property(read_properties(given[0]), select, "--property").threshold
 
 
 def _threshold_verdict(args: argparse.Namespace, vals: Any) -> dict[str, Any] | None:
@@ -435,7 +472,19 @@ def _threshold_verdict(args: argparse.Namespace, vals: Any) -> dict[str, Any] | 
         "<": (hi < bound, lo >= bound),
     }[op]
     holds = True if decide[0] else False if decide[1] else None
-    return {"property": args.property, "holds": holds, "bound": [op, bound], "value": [lo, hi]}
+    prop = " ".join(args.property)
+    return {"property": prop, "holds": holds, "bound": [op, bound], "value": [lo, hi]}
+
+
+def _num_observations(game: Any) -> int:
+    import numpy as np
+
+    return int(len(np.unique(game.obs)))
+
+
+def _partially_observed(game: Any) -> bool:
+    """Do some states share an observation (a POMDP, a gridworld with hidden parts)?"""
+    return _num_observations(game) < int(game.num_states)
 
 
 ROWS = [
@@ -485,6 +534,9 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
             false_negative=args.false_negative,
             delay=args.delay,
         )
+    if args.gif_steps is not None and not args.gif:
+        raise _UsageError("argument --gif-steps: the frames of the animation; give --gif FILE.gif")
+    gif_steps = 100 if args.gif_steps is None else args.gif_steps
     if scenario.steps == 0 and (args.plot or args.gif):
         option = "--plot" if args.plot else "--gif"
         raise _UsageError(f"argument {option}: the run has 0 steps; give --steps 1 or more")
@@ -514,7 +566,7 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
     if sim is not None and args.gif:
         from .gridworld.render import write_gif
 
-        frames = min(args.gif_steps, sim.steps)
+        frames = min(gif_steps, sim.steps)
         with _frame_progress(not args.json, frames) as progress:
             write_gif(result, args.gif, steps=frames, progress=progress)
     if sim is not None and (args.html or args.trace):
@@ -659,62 +711,59 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _cmd_experiment(args, Scenario.load(args.scenario))
 
 
-#: The field's model files: read through stormpy (PRISM, JANI, DRN) or natively (Cassandra).
-STORM_SUFFIXES = (".nm", ".prism", ".jani", ".drn")
-POMDP_SUFFIXES = (".pomdp",)
+#: The command line's flag of each option of :func:`sensynth.io.load_model`.
+MODEL_FLAGS = {
+    "constants": "argument --constants",
+    "property": "argument --property",
+    "select": "argument --property",
+    "sensors": "argument --sensor",
+    "targets": "argument --target",
+    "target_observations": "argument --target-observation",
+    "avoid": "argument --avoid",
+    "avoid_observations": "argument --avoid-observation",
+}
 
 
-def _is_model_file(path: str) -> bool:
-    return Path(path).suffix.lower() in STORM_SUFFIXES + POMDP_SUFFIXES
+def _model_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The model options given on the command line, as :func:`sensynth.io.load_model` takes them."""
+    prop = getattr(args, "property", None)
+    text, select = (None, None) if not prop else (prop[0], prop[1] if len(prop) > 1 else None)
+    return {
+        "constants": getattr(args, "constants", None),
+        "property": text,
+        "select": select,
+        "sensors": list(getattr(args, "sensor", None) or []),
+        "targets": list(getattr(args, "target", None) or []),
+        "target_observations": list(getattr(args, "target_observation", None) or []),
+        "avoid": list(getattr(args, "avoid", None) or []),
+        "avoid_observations": list(getattr(args, "avoid_observation", None) or []),
+    }
 
 
 def _check_model_options(args: argparse.Namespace, path: str) -> None:
-    """--constants, --property and --sensor belong to the field's model files."""
-    if _is_model_file(path):
-        return
-    for flag, value in (
-        ("--constants", getattr(args, "constants", None)),
-        ("--property", getattr(args, "property", None)),
-        ("--sensor", getattr(args, "sensor", None)),
-    ):
-        if value:
-            raise _UsageError(
-                f"argument {flag}: only for model files "
-                f"({', '.join(STORM_SUFFIXES + POMDP_SUFFIXES)}), not {path}"
-            )
+    """Each model option belongs to some formats: given for another file, it is refused."""
+    from .io import check_options
+
+    kw = _model_kwargs(args)
+    given = {k: v is not None and v != [] and v != "" for k, v in kw.items()}
+    try:
+        check_options(path, given, MODEL_FLAGS)
+    except SensynthError as e:
+        raise _UsageError(str(e)) from None
 
 
 def _load_game(args: argparse.Namespace, path: str) -> Any:
-    """The game of a game or arena file (.json) or of a model file.
+    """The game of any model file (:func:`sensynth.io.load_model`: one dispatch by suffix).
 
-    PRISM, JANI and DRN are read through stormpy, Cassandra .pomdp natively, with the
-    command's budgets and model options.
+    Game and arena files (.json), scenarios (.toml), PRISM, JANI and DRN through stormpy,
+    Cassandra .pomdp natively, with the command's budgets and model options.
     """
-    from .io import load
+    from .io import load_model
 
     _check_model_options(args, path)
-    suffix = Path(path).suffix.lower()
-    sensors = list(getattr(args, "sensor", None) or [])
-    if suffix in STORM_SUFFIXES:
-        from .storm import from_storm
-
-        return from_storm(
-            path,
-            constants=getattr(args, "constants", None),
-            property=getattr(args, "property", None),
-            sensors=sensors,
-            max_states=args.max_states,
-        )
-    if suffix in POMDP_SUFFIXES:
-        from .pomdp_file import read_pomdp
-
-        return read_pomdp(
-            path,
-            property=getattr(args, "property", None),
-            sensors=sensors,
-            max_states=args.max_states,
-        )
-    return load(path, max_states=args.max_states, max_memory=_memory(args))
+    return load_model(
+        path, **_model_kwargs(args), max_states=args.max_states, max_memory=_memory(args)
+    )
 
 
 def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
@@ -722,11 +771,12 @@ def _load_model(args: argparse.Namespace) -> tuple[Any, Any, Any]:
 
     The file is ``args.model``.
     """
+    from .io import format_of
     from .solve import solve
 
     path = args.model
     with _phase(_phase_factory(not args.json), "building and solving the game"):
-        if path.endswith(".toml"):
+        if format_of(path) == "scenario":
             from .gridworld import Scenario
 
             _check_model_options(args, path)
@@ -825,6 +875,37 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _losing_explanation(game: Any, r: Any) -> list[str]:
+    """Why a verification is not almost sure: a loop that avoids F, or a stop on the way.
+
+    The core's losing path ends either in an end component that avoids F (its configurations
+    are listed) or at a losing stop: a configuration with no move at all (a dead end where
+    the controller has nothing to play, or a doomed state). The two read differently.
+    """
+    path = r.losing_loop
+    lines: list[str] = []
+    if r.loop_configurations:
+        lines.append(f"[red]{r.mode}: the environment can avoid F forever; path into the loop:[/]")
+        lines += ["  " + x for x in _path_lines(game, path)]
+        states = ", ".join(game.state_name(q) for q, _ in r.loop_configurations[:10])
+        lines.append(f"  looping true states: {states}")
+        return lines
+    end = path.steps[-1].state if path.steps else path.initial_state
+    where = "at the initial belief" if not path.steps else f"after {len(path.steps)} steps"
+    if bool(game.doomed[end]):
+        cause = f"the run can reach the doomed state {game.state_name(end)} ({where})"
+    elif r.counterexample is not None and len(r.counterexample.steps) <= len(path.steps):
+        cause = (
+            f"the run can stop at a dead end {where}: neither f_P nor f_S is defined there "
+            "(the dead end above), so no move keeps the task"
+        )
+    else:
+        cause = f"the run can stop {where} with no move that keeps the task"
+    lines.append(f"[red]{r.mode}: not almost sure: {cause}; path:[/]")
+    lines += ["  " + x for x in _path_lines(game, path)]
+    return lines
+
+
 def _cmd_verify(args: argparse.Namespace) -> int:
     from .verify import VERIFY_NATURE_AS, nature_of, verify
 
@@ -887,11 +968,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
             for line in _path_lines(game, r.counterexample):
                 _say(con, "  " + line)
         if r.almost_sure is False and r.losing_loop is not None:
-            _say(con, f"[red]{r.mode}: the environment can avoid F forever; path into the loop:[/]")
-            for line in _path_lines(game, r.losing_loop):
-                _say(con, "  " + line)
-            states = ", ".join(game.state_name(q) for q, _ in r.loop_configurations[:10])
-            _say(con, f"  looping true states: {states}")
+            for line in _losing_explanation(game, r):
+                _say(con, line)
         if not r.complete:
             _say(
                 con,
@@ -965,20 +1043,34 @@ def _cmd_export(args: argparse.Namespace) -> int:
         raise _UsageError(
             "argument --mode: exact exports only the closed loop (--closed-loop OUT.drn)"
         )
-    if args.closed_loop is None and (args.python or args.dot) and args.controller is None:
-        raise _UsageError("arguments --python and --dot go with --controller OUT.json")
+    if (args.python or args.dot) and args.controller is None:
+        flag = "--python" if args.python else "--dot"
+        raise _UsageError(
+            f"argument {flag}: the Python module and the drawing are of the controller; "
+            "give --controller OUT.json with them"
+        )
+    if args.mode == "exact" and args.max_nodes is not None:
+        raise _UsageError(
+            "argument --max-nodes: the exact controller has no belief machine to bound; "
+            "bound the closed loop with --max-configurations"
+        )
+    if args.closed_loop is None and args.max_configurations is not None:
+        raise _UsageError("argument --max-configurations: bounds the closed loop (--closed-loop)")
+    max_nodes = DEFAULT_MAX_NODES if args.max_nodes is None else args.max_nodes
     game, sol, scenario = _load_model(args)
     if not sol.initial_winning:
         return _not_winnable(args, game, sol, scenario, "no controller to export")
-    if args.controller is None:
-        return _export_closed_loop(args, game, sol, [])
+    if args.controller is None and args.mode == "exact":
+        return _export_closed_loop(args, game, None, [])
     with _phase(_phase_factory(not args.json), f"exploring the controller (mode {args.mode})"):
         try:
-            m = export_controller(game, sol, mode=args.mode, max_nodes=args.max_nodes)
+            m = export_controller(game, sol, mode=args.mode, max_nodes=max_nodes)
         except BudgetError:
             raise _UsageError(
-                f"argument --max-nodes: the controller has more than {args.max_nodes:,} nodes"
+                f"argument --max-nodes: the controller has more than {max_nodes:,} nodes"
             ) from None
+    if args.controller is None:
+        return _export_closed_loop(args, game, m, [])
     # Every text is made before any file is written: a refused drawing writes nothing.
     texts = [(args.controller, m.to_json())]
     if args.python:
@@ -1023,13 +1115,27 @@ def _export_closed_loop(
     args: argparse.Namespace, game: Any, controller: Any, texts: list[tuple[str, str]]
 ) -> int:
     """``export --closed-loop``: the DRN file of the closed loop, with the other files."""
-    from .closed_loop_export import export_closed_loop_drn
+    from .closed_loop_export import DEFAULT_MAX_CONFIGURATIONS, cost, export_closed_loop_drn
     from .output import write_text
 
-    with _phase(_phase_factory(not args.json), f"exploring the closed loop (mode {args.mode})"):
-        ex = export_closed_loop_drn(
-            game, controller if args.mode != "exact" else None, None, mode=args.mode
-        )
+    limit = args.max_configurations or DEFAULT_MAX_CONFIGURATIONS
+    most, drn_bytes, memory = cost(limit, _memory(args))
+    what = (
+        f"exploring the closed loop (mode {args.mode}): at most {most:,} configurations, "
+        f"about {_bytes(drn_bytes)} of DRN and {_bytes(memory)} of memory"
+    )
+    with _phase(_phase_factory(not args.json), what):
+        try:
+            ex = export_closed_loop_drn(
+                game,
+                controller if args.mode != "exact" else None,
+                None,
+                mode=args.mode,
+                max_configurations=limit,
+                max_memory=_memory(args),
+            )
+        except BudgetError as e:
+            raise _UsageError(f"argument --max-configurations: {e}") from None
     texts = [*texts, (args.closed_loop, ex.text)]
     with together():  # every file or none
         for path, text in texts:
@@ -1044,6 +1150,9 @@ def _export_closed_loop(
             "choices": ex.num_choices,
             "configurations": ex.configurations,
             "property": ex.property,
+            # The budget said before the exploration started, and its estimated cost.
+            "max_configurations": most,
+            "estimated_bytes": {"drn": drn_bytes, "memory": memory},
         },
         "files": {path: len(text.encode()) for path, text in texts},
     }
@@ -1135,6 +1244,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_exact(args: argparse.Namespace) -> int:
     from .exact import solve_exact
 
+    if args.sensing_as_moves and args.no_sensing:
+        raise _UsageError("argument --sensing-as-moves: there is no sensing (--no-sensing)")
+    if args.mode is not None and args.objective == "almost-sure":
+        raise _UsageError(
+            "argument --mode: how sure winning is computed; --objective almost-sure does not "
+            "compute it"
+        )
+    mode = "antichain" if args.mode is None else args.mode
+    if args.max_antichain is not None and (mode != "antichain" or args.objective == "almost-sure"):
+        why = "--mode explicit" if mode != "antichain" else "--objective almost-sure"
+        raise _UsageError(
+            f"argument --max-antichain: bounds the sure part's antichain, which {why} does "
+            "not build"
+        )
+    max_antichain = DEFAULT_MAX_ANTICHAIN if args.max_antichain is None else args.max_antichain
     game, sol, _ = _load_model(args)
     status = None
     if not args.json and sys.stderr.isatty():
@@ -1154,8 +1278,9 @@ def _cmd_exact(args: argparse.Namespace) -> int:
             sensing=not args.no_sensing,
             sensing_reduction=not args.sensing_as_moves,
             objective=args.objective,
-            mode=args.mode,
+            mode=mode,
             max_sets=args.max_sets,
+            max_antichain=max_antichain,
             time_limit=args.time_limit,
             progress=progress,
         )
@@ -1182,7 +1307,8 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     if r.nature == "random":
         complete_info += " (almost sure)"
     t.add_row(complete_info, _fmt(sol.initial_winning))
-    t.add_row("sure (deterministic, observation-based)", _fmt(r.sure))
+    sure_note = " (implied: not even almost sure)" if r.sure_implied else ""
+    t.add_row("sure (deterministic, observation-based)", _fmt(r.sure) + sure_note)
     implied = " (implied by sure)" if r.almost_sure_implied else ""
     t.add_row("almost sure (randomised, observation-based)", _fmt(r.almost_sure) + implied)
     t.add_row("knowledge sets", _fmt(r.knowledge_sets))
@@ -1191,7 +1317,15 @@ def _cmd_exact(args: argparse.Namespace) -> int:
     t.add_row("time (s)", _fmt(r.time_s))
     con.print(t)
     if not r.complete:
-        _say(con, f"[yellow]incomplete: budget reached ({r.stopped})[/]")
+        answered = [
+            k for k, v in (("sure", r.sure), ("almost sure", r.almost_sure)) if v is not None
+        ]
+        left = f"; answered: {', '.join(answered)}" if answered else ""
+        _say(
+            con,
+            f"[yellow]incomplete: budget reached ({r.stopped}){left}; raise --max-sets, "
+            "--max-antichain or --time-limit, or ask one --objective[/]",
+        )
     return 0
 
 
@@ -1355,7 +1489,6 @@ def _experiment_options(p: argparse.ArgumentParser, *, scenario_file: bool) -> N
     p.add_argument(
         "--gif-steps",
         type=_int_at_least(1),
-        default=100,
         metavar="N",
         help=_help("frames of the animation, at most the run's steps", 100, 1),
     )
@@ -1388,9 +1521,13 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--property",
-        metavar="PROP",
+        nargs="+",
+        action=_PropertyAction,
+        metavar=("PROP", "NAME"),
         help='the qualitative property, in Storm\'s syntax (Pmax=? [ "notbad" U "goal" ], '
-        'P>=1 [ GF "a" ]); default: the file\'s first property',
+        "Pmax=? [ F correct=1 ]), or a property file (drone.props: ';'-separated, // "
+        'comments, "name": ...); then NAME, a property\'s name or index (0 is the first), '
+        "picks one of several, as Storm's --prop does; default: the JANI file's only property",
     )
     p.add_argument(
         "--sensor",
@@ -1398,6 +1535,35 @@ def _model_options(p: argparse.ArgumentParser) -> None:
         metavar="LABEL",
         help="a sensing action revealing whether LABEL holds (repeatable)",
     )
+    for flag, what in (
+        ("--target", "a target state of a Cassandra file (name or number; repeatable)"),
+        ("--target-observation", "a target observation of a Cassandra file (repeatable)"),
+        ("--avoid", "a state to avoid of a Cassandra file (repeatable)"),
+        ("--avoid-observation", "an observation to avoid of a Cassandra file (repeatable)"),
+    ):
+        p.add_argument(
+            flag,
+            action="append",
+            metavar="OBS" if "observation" in flag else "STATE",
+            help=what + ', added to the file\'s own lines; labels "target" and "avoid"',
+        )
+
+
+class _PropertyAction(argparse.Action):
+    """``--property PROP [NAME]``: at most two values."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if len(values) > 2:
+            raise argparse.ArgumentError(
+                self, f"expected a property (or property file) and at most a name, got {values}"
+            )
+        setattr(namespace, self.dest, list(values))
 
 
 def _budget_options(p: argparse.ArgumentParser) -> None:
@@ -1416,8 +1582,8 @@ def _budget_options(p: argparse.ArgumentParser) -> None:
 
 
 MODEL_HELP = (
-    "a scenario (.toml), a game or arena file (.json), or a model file: PRISM (.nm, .prism), "
-    "JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)"
+    "a scenario (.toml), a game or arena file (.json), or a model file: PRISM (.nm, .pm, "
+    ".prism, ...), JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)"
 )
 
 
@@ -1457,8 +1623,8 @@ def build_parser() -> argparse.ArgumentParser:
         "file",
         type=_input_file,
         metavar="GAME.json",
-        help="a game or arena file (.json), or a model file: PRISM (.nm, .prism), JANI "
-        "(.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)",
+        help="a game or arena file (.json), or a model file: PRISM (.nm, .pm, .prism, ...), "
+        "JANI (.jani), DRN (.drn) through stormpy, Cassandra (.pomdp)",
     )
     _model_options(s)
     s.add_argument(
@@ -1582,9 +1748,24 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument(
         "--max-nodes",
         type=_int_at_least(1),
-        default=1_000_000,
         metavar="N",
-        help=_help("budget on the controller's nodes (beliefs)", "1,000,000", 1),
+        help=_help(
+            "budget on the controller's nodes (beliefs), for --controller and --closed-loop "
+            "(not --mode exact)",
+            f"{DEFAULT_MAX_NODES:,}",
+            1,
+        ),
+    )
+    x.add_argument(
+        "--max-configurations",
+        type=_int_at_least(1),
+        metavar="N",
+        help=_help(
+            "budget on the closed loop's configurations (--closed-loop); --max-memory bounds "
+            "it too, at about 2.8 kB per configuration",
+            "1,000,000",
+            1,
+        ),
     )
     _budget_options(x)
     _json_option(x)
@@ -1622,7 +1803,6 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument(
         "--mode",
         choices=["antichain", "explicit"],
-        default="antichain",
         help=_help("how sure winning is computed", "antichain"),
     )
     x.add_argument(
@@ -1633,10 +1813,20 @@ def build_parser() -> argparse.ArgumentParser:
         help=_help("budget on knowledge sets", "2,000,000", 1),
     )
     x.add_argument(
+        "--max-antichain",
+        type=_int_at_least(1),
+        metavar="N",
+        help=_help(
+            "budget on the largest antichain of the sure part (--mode antichain)",
+            f"{DEFAULT_MAX_ANTICHAIN:,}",
+            1,
+        ),
+    )
+    x.add_argument(
         "--time-limit",
         type=seconds,
         metavar="S",
-        help=_help("budget on time in seconds (more than 0)", "none"),
+        help=_help("budget on time in seconds for the whole run (more than 0)", "none"),
     )
     _budget_options(x)
     _json_option(x)
@@ -1677,6 +1867,39 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _repeated(
+    parser: argparse.ArgumentParser, argv: list[str], args: argparse.Namespace
+) -> str | None:
+    """A single-valued option given more than once (argparse keeps the last, silently)."""
+    sub = next(
+        (
+            a.choices[args.command]
+            for a in parser._actions
+            if isinstance(a, argparse._SubParsersAction) and args.command in a.choices
+        ),
+        None,
+    )
+    if sub is None:
+        return None
+    single = {
+        opt: a
+        for a in sub._actions
+        if not isinstance(a, (argparse._AppendAction, argparse._HelpAction))
+        for opt in a.option_strings
+    }
+    seen: set[int] = set()
+    for tok in argv:
+        if tok == "--":
+            break
+        action = single.get(tok.split("=", 1)[0])
+        if action is None:
+            continue
+        if id(action) in seen:
+            return tok.split("=", 1)[0]
+        seen.add(id(action))
+    return None
+
+
 def _input_of(args: argparse.Namespace) -> str | None:
     for key in ("file", "scenario", "model"):
         v = getattr(args, key, None)
@@ -1694,7 +1917,8 @@ def _budget_hint(e: BudgetError, args: argparse.Namespace) -> str:
     """
     msg = str(e)
     options = []
-    if getattr(args, "max_states", None) is not None and "number of product states" in msg:
+    states = "number of product states" in msg or "(max_states)" in msg
+    if getattr(args, "max_states", None) is not None and states:
         options.append("--max-states")
     if hasattr(args, "max_memory") and "memory budget" in msg:
         options.append("--max-memory")
@@ -1720,6 +1944,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as e:  # --help, --version and parse errors (already printed)
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
+    twice = _repeated(parser, list(sys.argv[1:] if argv is None else argv), args)
+    if twice is not None:
+        prog = f"sensynth {args.command}"
+        print(
+            f"{prog}: error: argument {twice}: given more than once (only the last would count)"
+            f" (see `{prog} --help`)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     try:
         return int(args.func(args))
     except _UsageError as e:
