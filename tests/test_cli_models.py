@@ -106,7 +106,6 @@ BAD = [
     (["solve", "GAME", "--constants", "N=3"], "--constants: only for .nm, .pm"),
     (["verify", "GAME", "--sensor", "a"], "--sensor: only for .nm, .pm"),
     (["solve", MDP, "--property", REACH], "constant"),
-    (["solve", MDP, "--constants", "N=3", "--property", 'P>=0.5 [ F "goal" ]'], "qualitative"),
     (["solve", MDP, "--constants", "N=3", "--property", 'Pmax=? [ F "nowhere" ]'], "nowhere"),
     (["export", MDP, "--constants", "N=3"], "--controller OUT.json, --closed-loop OUT.drn"),
     (

@@ -71,8 +71,8 @@ def test_property_forms():
 @pytest.mark.parametrize(
     "text, what",
     [
-        ('P>=0.5 [F "a"]', "quantitative"),
-        ('P<1 [F "a"]', "quantitative"),
+        ('P=0.5 [F "a"]', "not ="),
+        ('P<1.5 [F "a"]', "in [0, 1]"),
         ('R=? [F "a"]', "rewards"),
         ('Rmax=? [F "a"]', "rewards"),
         ('LRA=? ["a"]', "long-run"),
@@ -389,9 +389,11 @@ def test_bad_input_is_one_clear_line(sp, tmp_path):
             "sensors: unknown label 'nope'",
         ),
         (
-            lambda: ss.from_storm(DATA / "mdp.nm", constants="N=4", property='P>=0.5 [F "goal"]'),
+            lambda: ss.from_storm(
+                DATA / "pomdp.nm", constants="PEEK=1", property='P>=0.5 [F "won"]'
+            ),
             ss.SpecError,
-            "quantitative",
+            "a probability bound on a POMDP",
         ),
         (
             lambda: ss.from_storm(DATA / "mdp.nm", constants="N=4", property='R=? [F "goal"]'),
