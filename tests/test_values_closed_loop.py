@@ -5,6 +5,7 @@ loops with dead ends."""
 from __future__ import annotations
 
 import random
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -141,3 +142,39 @@ def test_a_dead_end_behind_a_coin(sp, tmp_path):
     assert v.probability is not None and abs(v.probability[0] - 0.5) <= 1e-9
     out = export_closed_loop_drn(g, sol, tmp_path / "coin.drn")
     assert abs(storm_probability(sp, out.path) - 0.5) <= 1e-6
+
+
+@pytest.mark.parametrize("peek", [0, 1])
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+def test_exported_loops_carry_the_models_labels(sp, tmp_path, peek, mode):
+    # Storm checks the user's own property on the exported loop: it equals verify's
+    # probability (the loop is dead-end free or the controller exact).
+    prop = 'Pmax=? [!"lost" U "won"]'
+    game = ss.from_storm(
+        Path(__file__).parent / "data" / "storm" / "pomdp.nm",
+        constants=f"PEEK={peek}",
+        property=prop,
+    )
+    if mode == "exact":
+        r = ss.solve_exact(game, objective="almost-sure")
+        if r.almost_sure_controller is None:
+            pytest.skip("no almost-sure controller")
+        v = ss.verify(game, controller=r)
+        out = export_closed_loop_drn(game, r, tmp_path / "loop.drn", mode="exact")
+    else:
+        v = ss.verify(game)
+        if not v.dead_end_free or not ss.solve(game).initial_winning:
+            pytest.skip("a dead end: the export plays the fallback there")
+        out = export_closed_loop_drn(game, None, tmp_path / "loop.drn")
+    # The export's own stop labels are called won and lost: the model's are renamed.
+    assert {"won": "model_won", "lost": "model_lost"}.items() <= out.renamed.items()
+    assert {"model_won", "model_lost", "prize1"} <= set(out.labels)
+    model = sp.build_model_from_drn(str(out.path))
+    op = "Pmin" if model.is_nondeterministic_model else "P"
+    theirs = f'{op}=? [!"model_lost" U "model_won"]'
+    res = sp.model_checking(model, sp.parse_properties(theirs)[0], only_initial_states=True)
+    storm = float(res.get_value(int(model.initial_states[0])))
+    assert v.probability is not None
+    assert v.probability[0] - 1e-6 <= storm <= v.probability[1] + 1e-6
+    if v.almost_sure:
+        assert abs(storm - 1.0) <= 1e-9

@@ -22,7 +22,11 @@ Configurations:
   game's probabilities; a doomed state is a losing stop, an environment state without
   moves a winning stop.
 
-Labels: ``init``; ``F`` on configurations whose true state is accepting and on winning
+Labels: the model's own labels (the game's predicates: a Storm model's labels, an arena's
+propositions), on every configuration as its true state's, so that Storm can check the
+property as the user wrote it (``P=? ["notbad" U "goal"]``, ``Pmin`` on an MDP; a name the
+export uses itself, or that is no identifier, is left out); ``init``; ``F`` on
+configurations whose true state is accepting and on winning
 stops; ``won`` on winning stops, ``lost`` on losing stops (each absorbing); ``dead_end`` on
 the composite controller's dead ends (Assumption 1 fails there). With several initial
 configurations (or an initial belief that leaves Win₁) the file starts in an extra state
@@ -34,6 +38,7 @@ labelled ``F`` (Storm knows a label only from the states that carry it).
 
 from __future__ import annotations
 
+import re
 from collections import deque
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -92,6 +97,8 @@ class ClosedLoopExport:
         property: The property for Storm, ``P=? [GF "F"]`` or ``Pmin=? [GF "F"]``.
         labels: Label -> DRN states carrying it.
         path: Where it was written, if anywhere.
+        renamed: The model's labels written under another name, because the export uses
+            theirs (``{"lost": "model_lost"}``).
     """
 
     text: str
@@ -103,6 +110,7 @@ class ClosedLoopExport:
     property: str
     labels: dict[str, list[int]] = field(repr=False)
     path: Path | None = None
+    renamed: dict[str, str] = field(default_factory=dict)
 
 
 class _Loop:
@@ -384,6 +392,30 @@ def export_closed_loop_drn(
     return _write(game, loop, initial, name, path)
 
 
+_LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _own_labels(game: Game, reserved: set[str]) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """The game's named predicates (a model's labels) that DRN can carry, by DRN name, and
+    the renamed ones: a name the export uses itself (``init``, ``F``, ``won``, ``lost``,
+    ``dead_end``) is written as ``model_<name>``; a name that is no identifier is left out.
+    """
+    out: dict[str, np.ndarray] = {}
+    renamed: dict[str, str] = {}
+    for name in game.predicate_names:
+        # Storm's own init label is the export's: the initial configurations.
+        if name == "init" or not _LABEL.fullmatch(name):
+            continue
+        drn = name
+        if name in reserved:
+            drn = f"model_{name}"
+            while drn in reserved or drn in game.predicate_names:
+                drn = f"model_{drn}"
+            renamed[name] = drn
+        out[drn] = np.asarray(game.predicate(name), dtype=bool)
+    return out, renamed
+
+
 def _write(
     game: Game, loop: _Loop, initial: list[int | None], mode: str, path: str | Path | None
 ) -> ClosedLoopExport:
@@ -394,6 +426,13 @@ def _write(
     # Storm knows a label only from the states carrying it: a loop without F gets an
     # unreachable F state, so that the property names a label of the file.
     need_f = not any("F" in labs for labs in loop.labels)
+    # The model's own labels (a Storm model's "goal", an arena's propositions), as the true
+    # state's, so that Storm can check the property as the user wrote it.
+    own, renamed = _own_labels(game, {"init", "F", "won", "lost", "dead_end"})
+    # Likewise for the model's labels that no configuration carries.
+    carried = {name for name, mask in own.items() if any(mask[int(k[0])] for k in loop.keys)}
+    undeclared = sorted(set(own) - carried)
+    need_f = need_f or bool(undeclared)
     start = n if need_start else None
     lost = n + (1 if need_start else 0) if need_lost else None
     spare = n + int(need_start) + int(need_lost) if need_f else None
@@ -401,6 +440,7 @@ def _write(
     adversarial = any(len(ch) > 1 for ch in loop.choices)
     model_type = "MDP" if adversarial else "DTMC"
     labels: dict[str, list[int]] = {"init": [], "F": [], "won": [], "lost": [], "dead_end": []}
+    labels |= {name: [] for name in own}
     rows: list[str] = []
     num_choices = 0
 
@@ -425,6 +465,7 @@ def _write(
         if not need_start and c == init_ids[0]:
             labs.add("init")
         q = loop.keys[c][0]
+        labs.update(name for name, mask in own.items() if mask[int(q)])
         state(c, labs, loop.choices[c], f"[{game.state_name(int(q))}] {_memory(loop.keys[c])}")
     if start is not None:
         k = len(initial)
@@ -437,11 +478,20 @@ def _write(
     if lost is not None:
         state(lost, {"lost"}, [], "an initial belief that leaves the winning region")
     if spare is not None:
-        state(spare, {"F"}, [], "unreachable: no configuration is accepting (declares F)")
+        spare_labels = set(undeclared) | (
+            {"F"} if not any("F" in x for x in loop.labels) else set()
+        )
+        state(spare, spare_labels, [], "unreachable: declares labels no configuration carries")
     head = [
         f"// Closed loop of sensynth's {mode} controller with a game of {game.num_states} "
         f"states (sensynth {_core.__version__})",
-        f"// {n} configurations; labels: F (accepting state, or won), won, lost, dead_end",
+        f"// {n} configurations; labels: F (accepting state, or won), won, lost, dead_end"
+        + (f"; the model's: {', '.join(own)}" if own else "")
+        + (
+            " (renamed: " + ", ".join(f"{a} as {b}" for a, b in renamed.items()) + ")"
+            if renamed
+            else ""
+        ),
         f'// Check with Storm: {"Pmin" if adversarial else "P"}=? [GF "F"] is 1 at the '
         "initial state iff the task holds almost surely",
         f"@type: {model_type}",
@@ -470,12 +520,13 @@ def _write(
         property=prop,
         labels={k: v for k, v in labels.items()},
         path=out,
+        renamed=renamed,
     )
 
 
 def _ordered(labs: set[str]) -> list[str]:
     order = ["init", "F", "won", "lost", "dead_end"]
-    return [lab for lab in order if lab in labs]
+    return [lab for lab in order if lab in labs] + sorted(labs - set(order))
 
 
 def _memory(key: Any) -> str:
