@@ -396,9 +396,11 @@ _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def _own_labels(game: Game, reserved: set[str]) -> tuple[dict[str, np.ndarray], dict[str, str]]:
-    """The game's named predicates (a model's labels) that DRN can carry, by DRN name, and
-    the renamed ones: a name the export uses itself (``init``, ``F``, ``won``, ``lost``,
-    ``dead_end``) is written as ``model_<name>``; a name that is no identifier is left out.
+    """The game's named predicates (a model's labels) that DRN can carry, and the renamed.
+
+    Keyed by DRN name. A name the export uses itself (``F``, ``won``, ``lost``,
+    ``dead_end``) is written as ``model_<name>``; Storm's ``init`` and a name that is no
+    identifier are left out.
     """
     out: dict[str, np.ndarray] = {}
     renamed: dict[str, str] = {}
