@@ -98,6 +98,7 @@ fn role_edges<M: Model + ?Sized>(m: &M, role: Role, q: u32) -> Range<usize> {
 /// Strongly connected components of the states of `alive`, along the moves their roles
 /// allow, numbered in the order Tarjan's algorithm completes them (every edge leaving a
 /// component goes to a lower number: sinks first).
+#[derive(Clone)]
 pub(crate) struct Components {
     /// Component of every state (`NONE` outside `alive`).
     pub comp: Vec<u32>,
@@ -191,10 +192,24 @@ pub(crate) fn components<M: Model + ?Sized>(m: &M, role: &[Role], alive: &[bool]
 pub(crate) fn end_components<M: Model + ?Sized>(
     m: &M,
     role: &[Role],
+    alive: Vec<bool>,
+) -> (Vec<u32>, usize) {
+    end_components_from(m, role, alive, None)
+}
+
+/// [`end_components`], with the components of `alive` if already known (they start the
+/// refinement: no first Tarjan pass).
+pub(crate) fn end_components_from<M: Model + ?Sized>(
+    m: &M,
+    role: &[Role],
     mut alive: Vec<bool>,
+    mut known: Option<Components>,
 ) -> (Vec<u32>, usize) {
     loop {
-        let c = components(m, role, &alive);
+        let c = match known.take() {
+            Some(c) => c,
+            None => components(m, role, &alive),
+        };
         let mut changed = false;
         for q in 0..alive.len() {
             if !alive[q] {
@@ -266,7 +281,9 @@ pub fn max_reach<M: Model + ?Sized>(
         }
     }
     let maybe: Vec<bool> = (0..n).map(|q| reach[q] && !target[q]).collect();
-    let (mec, num_mecs) = end_components(m, role, maybe.clone());
+    // The components of `maybe` are those found above (a component reaches the target as a
+    // whole): they start the refinement.
+    let (mec, num_mecs) = end_components_from(m, role, maybe.clone(), Some(comps.clone()));
     phases.done("end components");
     let mut lo: Vec<f64> = target.iter().map(|&t| if t { 1.0 } else { 0.0 }).collect();
     let mut hi: Vec<f64> = (0..n)

@@ -563,13 +563,6 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
         .map(|q| if sol.is_winning(q) { 1.0 } else { 0.0 })
         .collect();
     let mut phases = crate::timing::Phases::start("values");
-    let mut sigma = system_step(sol, &start, tol);
-    phases.done("system step");
-    let mut low = evaluate_system(&game, &sigma, Some(sol), limits);
-    evaluations += 1;
-    let mut tau = adversary_step(sol, &midpoint(&low), tol);
-    let mut high = evaluate_adversary(&game, &tau, Some(sol), limits);
-    evaluations += 1;
     let gap = |low: &Bounds, high: &Bounds| {
         low.lo
             .iter()
@@ -578,7 +571,7 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
             .fold(0.0, f64::max)
     };
     // Without an adversary to choose (outside Win₁), val(τ) is the MDP's value itself: the
-    // upper bounds are final and the system's best guide.
+    // upper bounds are final and the system's best guide, so they come first.
     let g = &game.graph.graph;
     let adversary_chooses = (0..n as u32).any(|q| {
         game.owner(q) == Player::Environment
@@ -586,6 +579,22 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
             && !sol.is_winning(q)
             && !game.is_doomed(q)
     });
+    let (mut sigma, mut low, mut tau, mut high);
+    if adversary_chooses {
+        sigma = system_step(sol, &start, tol);
+        phases.done("system step");
+        low = evaluate_system(&game, &sigma, Some(sol), limits);
+        tau = adversary_step(sol, &midpoint(&low), tol);
+        phases.done("adversary step");
+        high = evaluate_adversary(&game, &tau, Some(sol), limits);
+    } else {
+        tau = vec![None; n];
+        high = evaluate_adversary(&game, &tau, Some(sol), limits);
+        sigma = system_step(sol, &midpoint(&high), tol);
+        phases.done("system step");
+        low = evaluate_system(&game, &sigma, Some(sol), limits);
+    }
+    evaluations += 2;
     let mut rounds = 0u32;
     while gap(&low, &high) > eps && rounds < opts.max_iterations && !timed_out() {
         rounds += 1;
