@@ -259,30 +259,18 @@ pub fn max_reach<M: Model + ?Sized>(
 ) -> Bounds {
     let n = m.num_states();
     let mut phases = crate::timing::Phases::start("reach");
-    let alive: Vec<bool> = target.iter().map(|&t| !t).collect();
-    let comps = components(m, role, &alive);
-    phases.done("components");
-    // Which components reach the target: sinks first, so every successor outside a
-    // component is decided when it is read.
-    let mut reach = vec![false; n];
-    let mut comp_reach = vec![false; comps.len()];
-    for (c, cr) in comp_reach.iter_mut().enumerate() {
-        let r = comps.of(c).iter().any(|&q| {
-            role_edges(m, role[q as usize], q).any(|e| {
-                let w = m.dst(e) as usize;
-                target[w] || (comps.comp[w] != c as u32 && reach[w])
-            })
-        });
-        *cr = r;
-        if r {
-            for &q in comps.of(c) {
-                reach[q as usize] = true;
-            }
-        }
-    }
+    // Graph analysis first (as Storm's prob0/prob1): the states that cannot reach the target
+    // are 0, those from which the chooser reaches it almost surely are 1. Only the others
+    // are iterated, and interval iteration converges slowly exactly where the target is
+    // reached surely but late (many small-probability attempts).
+    let (reach, one) = qualitative(m, role, target);
+    phases.done("prob0 and prob1");
+    let target: Vec<bool> = (0..n).map(|q| target[q] || one[q]).collect();
     let maybe: Vec<bool> = (0..n).map(|q| reach[q] && !target[q]).collect();
-    // The components of `maybe` are those found above (a component reaches the target as a
-    // whole): they start the refinement.
+    let comps = components(m, role, &maybe);
+    phases.done("components");
+    // Every component of `maybe` reaches the target; they start the MEC refinement.
+    let comp_reach = vec![true; comps.len()];
     let (mec, num_mecs) = end_components_from(m, role, maybe.clone(), Some(comps.clone()));
     phases.done("end components");
     let mut lo: Vec<f64> = target.iter().map(|&t| if t { 1.0 } else { 0.0 }).collect();
@@ -334,12 +322,14 @@ pub fn max_reach<M: Model + ?Sized>(
         best
     };
     let mut comp_mecs: Vec<u32> = Vec::new();
+    let mut local = vec![NONE; n];
     for (c, &cr) in comp_reach.iter().enumerate() {
         if !cr {
             continue;
         }
         let members = comps.of(c);
-        let cyclic = members.len() > 1
+        let single = members.len() == 1;
+        let cyclic = !single
             || role_edges(m, role[members[0] as usize], members[0]).any(|e| m.dst(e) == members[0]);
         if !cyclic {
             let q = members[0];
@@ -348,6 +338,10 @@ pub fn max_reach<M: Model + ?Sized>(
             hi[q as usize] = h.min(1.0);
             continue;
         }
+        // Gauss–Seidel in order of distance from the component's exits, nearest first: a
+        // sweep then carries the exits' values through the whole component.
+        let ordered = exit_order(m, role, &comps, c, &mut local);
+        let members: &[u32] = &ordered;
         comp_mecs.clear();
         comp_mecs.extend(
             members
@@ -403,6 +397,170 @@ pub fn max_reach<M: Model + ?Sized>(
     };
     let complete = bounds.complete && bounds.width() <= eps;
     Bounds { complete, ..bounds }
+}
+
+/// The states that can reach `target` along the moves their roles allow (prob > 0), and
+/// those from which the chooser reaches it with probability 1 (prob = 1): the classic
+/// νX. μY. target ∪ {s ∈ X | a move of s (all moves of a chance state) stays in X and
+/// reaches Y}, by backward breadth-first search over a predecessor index. O(rounds · E).
+pub(crate) fn qualitative<M: Model + ?Sized>(
+    m: &M,
+    role: &[Role],
+    target: &[bool],
+) -> (Vec<bool>, Vec<bool>) {
+    let n = m.num_states();
+    // Predecessors along the moves of the non-target states.
+    let mut off = vec![0u32; n + 1];
+    for q in 0..n {
+        if !target[q] {
+            for e in role_edges(m, role[q], q as u32) {
+                off[m.dst(e) as usize + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        off[i + 1] += off[i];
+    }
+    let mut fill = off.clone();
+    let mut src = vec![0u32; off[n] as usize];
+    for q in 0..n {
+        if !target[q] {
+            for e in role_edges(m, role[q], q as u32) {
+                let w = m.dst(e) as usize;
+                src[fill[w] as usize] = q as u32;
+                fill[w] += 1;
+            }
+        }
+    }
+    drop(fill);
+    let preds = |q: usize| &src[off[q] as usize..off[q + 1] as usize];
+    let mut reach = target.to_vec();
+    let mut queue: Vec<u32> = (0..n as u32).filter(|&q| target[q as usize]).collect();
+    let mut head = 0;
+    while head < queue.len() {
+        let q = queue[head] as usize;
+        head += 1;
+        for &p in preds(q) {
+            if !reach[p as usize] {
+                reach[p as usize] = true;
+                queue.push(p);
+            }
+        }
+    }
+    // prob1: shrink X from `reach` until the attractor inside it is all of it.
+    let mut x = reach.clone();
+    // 0 unseen this round, 1 in Y, 2 refused this round (a chance state leaving X).
+    let mut state = vec![0u8; n];
+    loop {
+        state.iter_mut().for_each(|s| *s = 0);
+        queue.clear();
+        for q in 0..n {
+            if target[q] {
+                state[q] = 1;
+                queue.push(q as u32);
+            }
+        }
+        let mut head = 0;
+        while head < queue.len() {
+            let q = queue[head] as usize;
+            head += 1;
+            for &p in preds(q) {
+                let pi = p as usize;
+                if state[pi] != 0 || !x[pi] {
+                    continue;
+                }
+                let ok = match role[pi] {
+                    Role::Chance => m.edges(p).all(|e| x[m.dst(e) as usize]),
+                    _ => true,
+                };
+                state[pi] = if ok { 1 } else { 2 };
+                if ok {
+                    queue.push(p);
+                }
+            }
+        }
+        let mut changed = false;
+        for q in 0..n {
+            if x[q] && state[q] != 1 {
+                x[q] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            return (reach, x);
+        }
+    }
+}
+
+/// The members of component `c` in breadth-first order backwards from its exits (members
+/// with a move leaving the component), the others after them. `local` is scratch space of
+/// one entry per state, left as it was found (all `NONE`).
+fn exit_order<M: Model + ?Sized>(
+    m: &M,
+    role: &[Role],
+    comps: &Components,
+    c: usize,
+    local: &mut [u32],
+) -> Vec<u32> {
+    let members = comps.of(c);
+    let k = members.len();
+    for (i, &q) in members.iter().enumerate() {
+        local[q as usize] = i as u32;
+    }
+    // Predecessors inside the component, as CSR.
+    let mut count = vec![0u32; k + 1];
+    let mut exits = Vec::new();
+    for &q in members {
+        let mut leaves = false;
+        for e in role_edges(m, role[q as usize], q) {
+            let w = m.dst(e) as usize;
+            if comps.comp[w] == c as u32 {
+                count[local[w] as usize + 1] += 1;
+            } else {
+                leaves = true;
+            }
+        }
+        if leaves {
+            exits.push(local[q as usize]);
+        }
+    }
+    for i in 0..k {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut pred = vec![0u32; count[k] as usize];
+    for &q in members {
+        for e in role_edges(m, role[q as usize], q) {
+            let w = m.dst(e) as usize;
+            if comps.comp[w] == c as u32 {
+                let j = local[w] as usize;
+                pred[fill[j] as usize] = local[q as usize];
+                fill[j] += 1;
+            }
+        }
+    }
+    let mut seen = vec![false; k];
+    let mut order: Vec<u32> = Vec::with_capacity(k);
+    for &x in &exits {
+        seen[x as usize] = true;
+        order.push(x);
+    }
+    let mut head = 0;
+    while head < order.len() {
+        let x = order[head] as usize;
+        head += 1;
+        for &p in &pred[count[x] as usize..count[x + 1] as usize] {
+            if !seen[p as usize] {
+                seen[p as usize] = true;
+                order.push(p);
+            }
+        }
+    }
+    order.extend((0..k as u32).filter(|&x| !seen[x as usize]));
+    for &q in members {
+        local[q as usize] = NONE;
+    }
+    order.into_iter().map(|x| members[x as usize]).collect()
 }
 
 /// The chooser's best probability of visiting `hit` infinitely often (or of stopping at a
