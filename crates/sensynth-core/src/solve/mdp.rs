@@ -447,19 +447,24 @@ pub(crate) fn qualitative<M: Model + ?Sized>(
             }
         }
     }
-    // prob1: shrink X from `reach` until the attractor inside it is all of it.
+    // prob1: shrink X from `reach` until the attractor inside it is all of it. Only the
+    // non-target states of X are ever undecided, and the search starts from the targets
+    // that have a predecessor.
     let mut x = reach.clone();
+    let mut cand: Vec<u32> = (0..n as u32)
+        .filter(|&q| reach[q as usize] && !target[q as usize])
+        .collect();
+    let frontier: Vec<u32> = (0..n as u32)
+        .filter(|&q| target[q as usize] && off[q as usize] < off[q as usize + 1])
+        .collect();
     // 0 unseen this round, 1 in Y, 2 refused this round (a chance state leaving X).
     let mut state = vec![0u8; n];
     loop {
-        state.iter_mut().for_each(|s| *s = 0);
-        queue.clear();
-        for q in 0..n {
-            if target[q] {
-                state[q] = 1;
-                queue.push(q as u32);
-            }
+        for &q in &cand {
+            state[q as usize] = 0;
         }
+        queue.clear();
+        queue.extend_from_slice(&frontier);
         let mut head = 0;
         while head < queue.len() {
             let q = queue[head] as usize;
@@ -479,14 +484,15 @@ pub(crate) fn qualitative<M: Model + ?Sized>(
                 }
             }
         }
-        let mut changed = false;
-        for q in 0..n {
-            if x[q] && state[q] != 1 {
-                x[q] = false;
-                changed = true;
+        let before = cand.len();
+        cand.retain(|&q| {
+            let keep = state[q as usize] == 1;
+            if !keep {
+                x[q as usize] = false;
             }
-        }
-        if !changed {
+            keep
+        });
+        if cand.len() == before {
             return (reach, x);
         }
     }
