@@ -720,3 +720,103 @@ pub fn certify(values: &Values, deadline: Option<Instant>) -> Certificate {
         failure: failure.map(|q| q as u32),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::game::{Sensors, TurnGraph};
+    use crate::solve::solve_buchi;
+    use crate::stateset::StateSet;
+
+    /// A game from (owner, [(action, dst, prob)]) rows; probabilities NaN where not random.
+    fn game(rows: &[(Player, &[(u32, u32, f64)])], accepting: &[u32]) -> Arc<Game> {
+        let n = rows.len();
+        let (mut src, mut act, mut dst, mut prob) = (vec![], vec![], vec![], vec![]);
+        for (q, (_, edges)) in rows.iter().enumerate() {
+            for &(a, d, p) in edges.iter() {
+                src.push(q as u32);
+                act.push(a);
+                dst.push(d);
+                prob.push(p);
+            }
+        }
+        let owner = rows.iter().map(|r| r.0).collect();
+        let obs = (0..n as u32).collect();
+        let names = |p: &str| (0..3).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
+        let tg = TurnGraph::with_probabilities(
+            owner,
+            obs,
+            &[0],
+            &src,
+            &act,
+            &dst,
+            Some(&prob),
+            names("a"),
+            names("e"),
+        )
+        .unwrap();
+        let acc = StateSet::from_ids(n, accepting.iter().copied());
+        Arc::new(Game::new(tg, acc, Sensors::none(n)).unwrap())
+    }
+
+    const NAN: f64 = f64::NAN;
+
+    #[test]
+    fn an_adversary_that_may_loop_through_f_gambles() {
+        // 0 (adversary, in F): loop, or a fair coin 1 to the won loop 2 or the lost loop 3.
+        use Player::*;
+        let g = game(
+            &[
+                (Environment, &[(0, 0, NAN), (1, 1, NAN)]),
+                (Random, &[(0, 2, 0.5), (1, 3, 0.5)]),
+                (System, &[(0, 2, NAN)]),
+                (System, &[(0, 3, NAN)]),
+            ],
+            &[0, 2],
+        );
+        let sol = solve_buchi(&g);
+        let v = values(&sol, &ValueOptions::default()).unwrap();
+        assert!(v.complete);
+        for (q, want) in [(0, 0.5), (1, 0.5), (2, 1.0), (3, 0.0)] {
+            assert!(v.lo[q] <= want && want <= v.hi[q], "{q}: {v:?}");
+            assert!(v.hi[q] - v.lo[q] <= 1e-6);
+        }
+        assert_eq!(v.adversary[0], Some(1), "the adversary gambles");
+        assert!(certify(&v, None).holds);
+    }
+
+    #[test]
+    fn the_system_chooses_the_better_coin() {
+        // 0 (system): coin 1 (⅓ win) or coin 2 (¾ win); 3 won loop (F), 4 lost loop.
+        use Player::*;
+        let g = game(
+            &[
+                (System, &[(0, 1, NAN), (1, 2, NAN)]),
+                (Random, &[(0, 3, 1.0 / 3.0), (1, 4, 2.0 / 3.0)]),
+                (Random, &[(0, 3, 0.75), (1, 4, 0.25)]),
+                (System, &[(0, 3, NAN)]),
+                (System, &[(0, 4, NAN)]),
+            ],
+            &[3],
+        );
+        let sol = solve_buchi(&g);
+        let v = values(&sol, &ValueOptions::default()).unwrap();
+        assert!(v.complete && v.lo[0] <= 0.75 && 0.75 <= v.hi[0]);
+        assert_eq!(v.strategy[0], Some(1));
+        assert!(certify(&v, None).holds);
+    }
+
+    #[test]
+    fn epsilon_is_checked() {
+        use Player::*;
+        let g = game(&[(System, &[(0, 0, NAN)])], &[0]);
+        let sol = solve_buchi(&g);
+        for e in [0.0, 1.0, -1.0, f64::NAN] {
+            let opts = ValueOptions {
+                epsilon: e,
+                ..ValueOptions::default()
+            };
+            assert!(matches!(values(&sol, &opts), Err(Error::InvalidArgument(_))));
+        }
+    }
+}
