@@ -1046,11 +1046,13 @@ def main() -> int:
     elapsed = time.perf_counter() - t0
     text = report(rows, args, elapsed)
     out = Path(args.out)
-    # Keep the block that bench/stochastic.py writes into the same report.
+    # Keep the blocks that bench/stochastic.py and bench/values.py write into the same report.
     old = out.read_text() if out.exists() else ""
-    begin, end = "<!-- stochastic:begin -->", "<!-- stochastic:end -->"
-    if begin in old and end in old:
-        text = text.rstrip("\n") + "\n\n" + old[old.index(begin) : old.index(end) + len(end)] + "\n"
+    for block in ("stochastic", "values"):
+        begin, end = f"<!-- {block}:begin -->", f"<!-- {block}:end -->"
+        if begin in old and end in old:
+            kept = old[old.index(begin) : old.index(end) + len(end)]
+            text = text.rstrip("\n") + "\n\n" + kept + "\n"
     out.write_text(text)
     games = [r for r in rows if r["kind"] != "planner"]
     if games and Path(args.out).resolve() == (ROOT / "docs" / "benchmarks.md").resolve():
