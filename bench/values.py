@@ -170,6 +170,11 @@ CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     "rw16-slip0.5": (
         "game", {"params": {"size": 16, "region": "ring", "wumpuses": 3}, "slip": 0.5}, False
     ),
+    # The Wumpus roams every cell but the goals: most states have a value strictly between 0
+    # and 1. Slow (one run only, stopped at the timeout by ``time_limit``).
+    "rw16-full-slip0.1": (
+        "game", {"params": {"size": 16, "region": "full"}, "slip": 0.1, "max_repeat": 1}, False
+    ),
     "rw32-slip0.1": (
         "game", {"params": {"size": 32, "region": "ring", "wumpuses": 2}, "slip": 0.1}, False
     ),
@@ -415,6 +420,7 @@ def game_case(name: str, p: dict[str, Any], repeat: int, timeout: float) -> dict
     build_s = time.perf_counter() - t
     solve_s, values_s = [], []
     res = sol = None
+    repeat = min(repeat, p.get("max_repeat", repeat))
     for _ in range(repeat):  # alternate, so that both see the same machine
         t = time.perf_counter()
         sol = ss.solve(game)
@@ -432,6 +438,7 @@ def game_case(name: str, p: dict[str, Any], repeat: int, timeout: float) -> dict
         "random_states": int(np.count_nonzero(np.asarray(game.owner) == 3)),
         "environment_states": int(np.count_nonzero(np.asarray(game.owner) == 2)),
         "build_s": build_s,
+        "runs": repeat,
         "solve_s": spread(solve_s),
         "values_s": spread(values_s),
         "ratio": statistics.median(values_s) / statistics.median(solve_s),
@@ -581,19 +588,23 @@ def report(rows: list[tuple[str, dict[str, Any]]], args: argparse.Namespace, ela
             "`ss.solve(game)` and `ss.values(game, epsilon=1e-6)` alternating in one process. "
             "`0 < v < 1` is the share of states with lo > 0 and hi < 1 (every state of the "
             "product is reachable); target ≥ 10%. `build` includes the slip arena (numpy). "
-            "Target: values ÷ solve ≤ 5.",
+            "Target: values ÷ solve ≤ 5. A random Wumpus leaves no environment state: these "
+            "products are MDPs too (`environment states` 0), solved by the game solver. `runs` "
+            "below --repeat: a slow case run once; `complete` no at the timeout means "
+            "`values(..., time_limit=timeout)` stopped with sound but wider bounds.",
             "",
-            "| case | states | edges | solve (s) | values (s) | values ÷ solve ≤ 5 | 0 < v < 1 "
+            "| case | runs | states | edges | environment states | solve (s) | values (s) | values ÷ solve ≤ 5 | 0 < v < 1 "
             "≥ 10% | Win₁ | [lo, hi] at q₀ | complete | max hi − lo | build (s) | peak MB | load |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for n, r in games:
             if r.get("status") != "ok":
-                lines.append(f"| {n} | {r.get('status')} |" + " |" * 12 + f" {r['load']:.1f} |")
+                lines.append(f"| {n} | | {r.get('status')} |" + " |" * 12 + f" {r['load']:.1f} |")
                 continue
             share = r["strict_share"]
             lines.append(
-                f"| {n} | {r['states']:,} | {r['edges']:,} | {fmt(r['solve_s'])} "
+                f"| {n} | {r['runs']} | {r['states']:,} | {r['edges']:,} "
+                f"| {r['environment_states']:,} | {fmt(r['solve_s'])} "
                 f"| {fmt(r['values_s'])} | {'yes' if r['ratio'] <= 5 else 'no'} "
                 f"({r['ratio']:.1f}) | {'yes' if share >= 0.1 else 'no'} ({100 * share:.1f}%) "
                 f"| {100 * r['win_share']:.1f}% | [{val(r['lo'])}, {val(r['hi'])}] "
