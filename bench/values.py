@@ -69,82 +69,145 @@ REACH_AVOID = "!crash U (r1 & (!crash U (r2 & (!crash U r3))))"
 CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     "refuel-5-4": (
         "prism",
-        {"dir": "gridworld", "file": "refuel.nm", "constants": "N=5,ENERGY=4",
-         "property": 'Pmax=? ["notbad" U "goal"]', "pomdp": True},
+        {
+            "dir": "gridworld",
+            "file": "refuel.nm",
+            "constants": "N=5,ENERGY=4",
+            "property": 'Pmax=? ["notbad" U "goal"]',
+            "pomdp": True,
+        },
         True,
     ),
     "refuel-7-7": (
         "prism",
-        {"dir": "gridworld", "file": "refuel.nm", "constants": "N=7,ENERGY=7",
-         "property": 'Pmax=? ["notbad" U "goal"]', "pomdp": True},
+        {
+            "dir": "gridworld",
+            "file": "refuel.nm",
+            "constants": "N=7,ENERGY=7",
+            "property": 'Pmax=? ["notbad" U "goal"]',
+            "pomdp": True,
+        },
         True,
     ),
     "evade-7-2": (
         "prism",
-        {"dir": "gridworld", "file": "evade.nm", "constants": "N=7,RADIUS=2",
-         "property": 'Pmax=? ["notbad" U "goal"]', "pomdp": True},
+        {
+            "dir": "gridworld",
+            "file": "evade.nm",
+            "constants": "N=7,RADIUS=2",
+            "property": 'Pmax=? ["notbad" U "goal"]',
+            "pomdp": True,
+        },
         False,
     ),
     "avoid-7-4": (
         "prism",
-        {"dir": "gridworld", "file": "avoid.nm", "constants": "N=7,RADIUS=4",
-         "property": 'Pmax=? ["notbad" U "goal"]', "pomdp": True},
+        {
+            "dir": "gridworld",
+            "file": "avoid.nm",
+            "constants": "N=7,RADIUS=4",
+            "property": 'Pmax=? ["notbad" U "goal"]',
+            "pomdp": True,
+        },
         False,
     ),
     "intercept-7-2": (
         "prism",
-        {"dir": "gridworld", "file": "intercept.nm", "constants": "N=7,RADIUS=2",
-         "property": 'Pmax=? ["notbad" U "goal"]', "pomdp": True},
+        {
+            "dir": "gridworld",
+            "file": "intercept.nm",
+            "constants": "N=7,RADIUS=2",
+            "property": 'Pmax=? ["notbad" U "goal"]',
+            "pomdp": True,
+        },
         False,
     ),
     "csma-2-2-max": (
         "prism",
-        {"dir": "qcomp", "file": "csma/csma.2-2.prism", "constants": "",
-         "property": 'Pmax=? [ !"collision_max_backoff" U "all_delivered" ]'},
+        {
+            "dir": "qcomp",
+            "file": "csma/csma.2-2.prism",
+            "constants": "",
+            "property": 'Pmax=? [ !"collision_max_backoff" U "all_delivered" ]',
+        },
         True,
     ),
     "csma-4-2-max": (
         "prism",
-        {"dir": "qcomp", "file": "csma/csma.4-2.prism", "constants": "",
-         "property": 'Pmax=? [ !"collision_max_backoff" U "all_delivered" ]'},
+        {
+            "dir": "qcomp",
+            "file": "csma/csma.4-2.prism",
+            "constants": "",
+            "property": 'Pmax=? [ !"collision_max_backoff" U "all_delivered" ]',
+        },
         False,
     ),
     "csma-4-2-min": (
         "prism",
-        {"dir": "qcomp", "file": "csma/csma.4-2.prism", "constants": "",
-         "property": 'Pmin=? [ !"collision_max_backoff" U "all_delivered" ]'},
+        {
+            "dir": "qcomp",
+            "file": "csma/csma.4-2.prism",
+            "constants": "",
+            "property": 'Pmin=? [ !"collision_max_backoff" U "all_delivered" ]',
+        },
         False,
     ),
     "consensus-6-2-disagree": (
         "prism",
-        {"dir": "qcomp", "file": "consensus/consensus.6.prism", "constants": "K=2",
-         "property": 'Pmax=? [ F "done_disagree" ]',
-         "labels": {"done_disagree": "pc1=3 & pc2=3 & pc3=3 & pc4=3 & pc5=3 & pc6=3 & "
-                    "!(coin1=coin2 & coin2=coin3 & coin3=coin4 & coin4=coin5 & coin5=coin6)"}},
+        {
+            "dir": "qcomp",
+            "file": "consensus/consensus.6.prism",
+            "constants": "K=2",
+            "property": 'Pmax=? [ F "done_disagree" ]',
+            "labels": {
+                "done_disagree": "pc1=3 & pc2=3 & pc3=3 & pc4=3 & pc5=3 & pc6=3 & "
+                "!(coin1=coin2 & coin2=coin3 & coin3=coin4 & coin4=coin5 & coin5=coin6)"
+            },
+        },
         False,
     ),
     "zeroconf-1000-4-max": (
         "prism",
-        {"dir": "qcomp", "file": "zeroconf/zeroconf.prism", "constants": "N=1000,K=4,reset=false",
-         "property": 'Pmax=? [ F "correct" ]', "labels": {"correct": "l=4 & ip=1"}},
+        {
+            "dir": "qcomp",
+            "file": "zeroconf/zeroconf.prism",
+            "constants": "N=1000,K=4,reset=false",
+            "property": 'Pmax=? [ F "correct" ]',
+            "labels": {"correct": "l=4 & ip=1"},
+        },
         False,
     ),
     "zeroconf-1000-4-min": (
         "prism",
-        {"dir": "qcomp", "file": "zeroconf/zeroconf.prism", "constants": "N=1000,K=4,reset=false",
-         "property": 'Pmin=? [ F "correct" ]', "labels": {"correct": "l=4 & ip=1"}},
+        {
+            "dir": "qcomp",
+            "file": "zeroconf/zeroconf.prism",
+            "constants": "N=1000,K=4,reset=false",
+            "property": 'Pmin=? [ F "correct" ]',
+            "labels": {"correct": "l=4 & ip=1"},
+        },
         False,
     ),
     "firewire_dl-3-800": (
         "prism",
-        {"dir": "qcomp", "file": "firewire_dl/firewire_dl.prism", "constants": "delay=3,deadline=800",
-         "property": 'Pmin=? [ F "done" ]', "labels": {"done": "s=9"}},
+        {
+            "dir": "qcomp",
+            "file": "firewire_dl/firewire_dl.prism",
+            "constants": "delay=3,deadline=800",
+            "property": 'Pmin=? [ F "done" ]',
+            "labels": {"done": "s=9"},
+        },
         False,
     ),
     "wlan_dl-1-80": (
         "prism",
-        {"dir": "qcomp", "file": "wlan_dl/wlan_dl.1.prism", "constants": "deadline=80",
-         "property": 'Pmin=? [ F "both_sent" ]', "labels": {"both_sent": "s1=12 & s2=12"}},
+        {
+            "dir": "qcomp",
+            "file": "wlan_dl/wlan_dl.1.prism",
+            "constants": "deadline=80",
+            "property": 'Pmin=? [ F "both_sent" ]',
+            "labels": {"both_sent": "s1=12 & s2=12"},
+        },
         False,
     ),
     "slippery_wumpus": (
@@ -165,21 +228,31 @@ CASES: dict[str, tuple[str, dict[str, Any], bool]] = {
     # 2½-player products of bench/stochastic.py's sizes, with slip and the reach-avoid task.
     "rw7-slip0.1": ("game", {"params": {"size": 7, "region": "square"}, "slip": 0.1}, True),
     "rw16-slip0.1": (
-        "game", {"params": {"size": 16, "region": "ring", "wumpuses": 3}, "slip": 0.1}, False
+        "game",
+        {"params": {"size": 16, "region": "ring", "wumpuses": 3}, "slip": 0.1},
+        False,
     ),
     "rw16-slip0.5": (
-        "game", {"params": {"size": 16, "region": "ring", "wumpuses": 3}, "slip": 0.5}, False
+        "game",
+        {"params": {"size": 16, "region": "ring", "wumpuses": 3}, "slip": 0.5},
+        False,
     ),
     # The Wumpus roams every cell but the goals: most states have a value strictly between 0
     # and 1. Slow (one run only, stopped at the timeout by ``time_limit``).
     "rw16-full-slip0.1": (
-        "game", {"params": {"size": 16, "region": "full"}, "slip": 0.1, "max_repeat": 1}, False
+        "game",
+        {"params": {"size": 16, "region": "full"}, "slip": 0.1, "max_repeat": 1},
+        False,
     ),
     "rw32-slip0.1": (
-        "game", {"params": {"size": 32, "region": "ring", "wumpuses": 2}, "slip": 0.1}, False
+        "game",
+        {"params": {"size": 32, "region": "ring", "wumpuses": 2}, "slip": 0.1},
+        False,
     ),
     "rw64-slip0.1": (
-        "game", {"params": {"size": 64, "ring": 16, "wumpuses": 2}, "slip": 0.1}, False
+        "game",
+        {"params": {"size": 64, "ring": 16, "wumpuses": 2}, "slip": 0.1},
+        False,
     ),
 }
 
@@ -428,8 +501,11 @@ def game_case(name: str, p: dict[str, Any], repeat: int, timeout: float) -> dict
         t = time.perf_counter()
         res = ss.values(game, epsilon=EPSILON, time_limit=timeout)
         values_s.append(time.perf_counter() - t)
-        print(json.dumps({"progress": name, "solve_s": solve_s[-1], "values_s": values_s[-1]}),
-              file=sys.stderr, flush=True)
+        print(
+            json.dumps({"progress": name, "solve_s": solve_s[-1], "values_s": values_s[-1]}),
+            file=sys.stderr,
+            flush=True,
+        )
     assert res is not None and sol is not None
     lo, hi = res.lo, res.hi
     return {
@@ -468,8 +544,16 @@ def worker(name: str, args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run_case(name: str, args: argparse.Namespace) -> dict[str, Any]:
-    cmd = [sys.executable, __file__, "--worker", name, "--repeat", str(args.repeat),
-           "--timeout", str(args.timeout)]
+    cmd = [
+        sys.executable,
+        __file__,
+        "--worker",
+        name,
+        "--repeat",
+        str(args.repeat),
+        "--timeout",
+        str(args.timeout),
+    ]
     for opt in ("gridworld", "qcomp"):
         if getattr(args, opt):
             cmd += [f"--{opt}", str(getattr(args, opt))]
@@ -484,8 +568,10 @@ def run_case(name: str, args: argparse.Namespace) -> dict[str, Any]:
     if p.returncode != 0 or not lines:
         err = (p.stderr.strip().splitlines() or ["no output"])[-1]
         if "MemoryError" in p.stderr or "memory allocation" in p.stderr or p.returncode in (-6, -9):
-            return {"status": f"out of memory (> {MEMORY_LIMIT / 2**30:g} GiB): {err[:80]}",
-                    "load": load}
+            return {
+                "status": f"out of memory (> {MEMORY_LIMIT / 2**30:g} GiB): {err[:80]}",
+                "load": load,
+            }
         return {"status": f"error: {err[:120]}", "load": load}
     out = json.loads(lines[-1])
     out["load"] = load
@@ -522,9 +608,13 @@ def report(rows: list[tuple[str, dict[str, Any]]], args: argparse.Namespace, ela
         f"({elapsed:.0f} s in all) on {platform.machine()} ({os.cpu_count()} cores, shared), "
         f"sensynth {ss.__version__}, stormpy {stormpy.__version__}; `load` is the 1-minute "
         "load average when the case's worker started. One fresh process per case; times are "
-        f"medians (min–max) of {args.repeat} runs inside it after one warm-up run (MDPs), sensynth and Storm alternating. "
+        f"medians (min–max) of {args.repeat} runs inside it (MDPs: after one warm-up run of "
+        "each tool), sensynth and Storm alternating. "
         f"ε = {EPSILON:g}; timeout {args.timeout:g} s per run, {MEMORY_LIMIT / 2**30:g} GiB "
-        "of address space per worker.",
+        "of address space per worker. Models: `--gridworld` is the `models/archive/gridworld` "
+        "folder of randriu/synthesis (the CAV'21 POMDP gridworlds, also in "
+        "sjunges/gridworld-by-storm), `--qcomp` the `benchmarks/mdp` folder of "
+        "ahartmanns/qcomp (the QComp benchmark set); neither ships with sensynth.",
         "",
         "### MDPs: sensynth against Storm's sound engine, same built model",
         "",
@@ -550,7 +640,9 @@ def report(rows: list[tuple[str, dict[str, Any]]], args: argparse.Namespace, ela
         kind, p, _ = CASES[n]
         prop = p.get("property", 'Pmax=? [GF "acc"]')
         if r.get("status") != "ok":
-            lines.append(f"| {n} | `{prop}` | {r.get('status')} |" + " |" * 14 + f" {r['load']:.1f} |")
+            lines.append(
+                f"| {n} | `{prop}` | {r.get('status')} |" + " |" * 14 + f" {r['load']:.1f} |"
+            )
             continue
         agrees = r["sound_agrees"] and r["interval_agrees"]
         contained = r["sound_contained"] and r["interval_contained"]
@@ -630,29 +722,56 @@ def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--gridworld", type=Path, default=None,
-                    help="folder of refuel.nm, evade.nm, ... (randriu/synthesis "
-                    "models/archive/gridworld or gridworld-by-storm gridstorm/models/files)")
-    ap.add_argument("--qcomp", type=Path, default=None,
-                    help="ahartmanns/qcomp's benchmarks/mdp folder")
+    ap.add_argument(
+        "--gridworld",
+        type=Path,
+        default=None,
+        help="folder of refuel.nm, evade.nm, ... (randriu/synthesis "
+        "models/archive/gridworld or gridworld-by-storm gridstorm/models/files)",
+    )
+    ap.add_argument(
+        "--qcomp", type=Path, default=None, help="ahartmanns/qcomp's benchmarks/mdp folder"
+    )
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per run")
     ap.add_argument("--quick", action="store_true", help="the small cases only")
     ap.add_argument("--cases", nargs="*", help=f"known: {', '.join(CASES)}")
     ap.add_argument("--out", default=None)
     ap.add_argument("--json", type=Path, default=None, help="also write the raw results")
+    ap.add_argument(
+        "--from-json",
+        type=Path,
+        default=None,
+        help="re-render the table from the raw results of --json (no run)",
+    )
+    ap.add_argument("--elapsed", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         print(json.dumps(worker(args.worker, args)), flush=True)
+        return 0
+    if args.from_json is not None:
+        raw = json.loads(args.from_json.read_text(encoding="utf-8"))
+        meta = raw.get("meta", {}) if "rows" in raw else {}
+        got = raw["rows"] if "rows" in raw else raw
+        for k in ("repeat", "timeout", "quick"):
+            if k in meta:
+                setattr(args, k, meta[k])
+        elapsed = meta.get("elapsed", args.elapsed or 0.0)
+        block = report(list(got.items()), args, elapsed)
+        out = Path(args.out) if args.out else ROOT / "docs" / "benchmarks.md"
+        splice(out, block)
+        print(block)
         return 0
     names = args.cases or [n for n, (_, _, quick) in CASES.items() if quick or not args.quick]
     unknown = [n for n in names if n not in CASES]
     if unknown:
         ap.error(f"unknown case {unknown[0]!r}")
     partial = bool(args.cases) or args.quick
-    out = Path(args.out) if args.out else (
-        Path("values-quick.md") if partial else ROOT / "docs" / "benchmarks.md"
+    out = (
+        Path(args.out)
+        if args.out
+        else (Path("values-quick.md") if partial else ROOT / "docs" / "benchmarks.md")
     )
     t0 = time.perf_counter()
     rows = []
@@ -661,9 +780,18 @@ def main() -> int:
         row = run_case(n, args)
         rows.append((n, row))
         print(json.dumps({"case": n, **row}), flush=True)
-    block = report(rows, args, time.perf_counter() - t0)
+    elapsed = time.perf_counter() - t0
+    block = report(rows, args, elapsed)
     if args.json is not None:
-        args.json.write_text(json.dumps(dict(rows), indent=1), encoding="utf-8")
+        meta = {
+            "repeat": args.repeat,
+            "timeout": args.timeout,
+            "quick": args.quick,
+            "elapsed": elapsed,
+        }
+        args.json.write_text(
+            json.dumps({"meta": meta, "rows": dict(rows)}, indent=1), encoding="utf-8"
+        )
     splice(out, block)
     print(block)
     print(f"wrote {out}", file=sys.stderr)
