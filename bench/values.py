@@ -566,7 +566,12 @@ def run_case(name: str, args: argparse.Namespace) -> dict[str, Any]:
         return {"status": f"timeout (> {budget:g} s)", "load": load}
     lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
     if p.returncode != 0 or not lines:
-        err = (p.stderr.strip().splitlines() or ["no output"])[-1]
+        errs = p.stderr.strip().splitlines() or ["no output"]
+        # The line that says what went wrong: a Rust panic's message, else the last line.
+        keys = ("panicked at", "memory allocation", "Error", "error")
+        err = next((ln for ln in reversed(errs) if any(k in ln for k in keys)), errs[-1])
+        if "panicked at" in err and errs.index(err) + 1 < len(errs):
+            err = err + " " + errs[errs.index(err) + 1]
         if "MemoryError" in p.stderr or "memory allocation" in p.stderr or p.returncode in (-6, -9):
             return {
                 "status": f"out of memory (> {MEMORY_LIMIT / 2**30:g} GiB): {err[:80]}",
