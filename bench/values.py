@@ -646,7 +646,7 @@ def report(rows: list[tuple[str, dict[str, Any]]], args: argparse.Namespace, ela
         prop = p.get("property", 'Pmax=? [GF "acc"]')
         if r.get("status") != "ok":
             lines.append(
-                f"| {n} | `{prop}` | {r.get('status')} |" + " |" * 14 + f" {r['load']:.1f} |"
+                f"| {n} | `{prop}` | {r.get('status')} |" + " |" * 13 + f" {r['load']:.1f} |"
             )
             continue
         agrees = r["sound_agrees"] and r["interval_agrees"]
