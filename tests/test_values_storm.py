@@ -224,3 +224,9 @@ def test_pomdp_value_is_labelled_an_upper_bound(cli):
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert "upper bound" in doc["value_reading"]
+
+
+def test_values_refuse_a_game_over_the_memory_budget():
+    game = ss.from_storm(DATA / "mdp.nm", constants="N=4", property='Pmax=? [F "pit"]')
+    with pytest.raises(ss.BudgetError, match="max_memory"):
+        ss.values(game, max_memory=100)

@@ -430,7 +430,7 @@ def _values_of(args: argparse.Namespace, game: Any, sol: Any) -> Any:
     if not (args.value or _threshold_of(args) is not None):
         return None
     eps = args.epsilon if args.epsilon is not None else 1e-6
-    return values(game, eps, solution=sol)
+    return values(game, eps, solution=sol, max_memory=_memory(args))
 
 
 def _value_reading(game: Any) -> str:

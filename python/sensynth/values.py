@@ -25,12 +25,17 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .errors import InvalidArgumentError, SensynthError
-from .game import Game
+from .errors import BudgetError, InvalidArgumentError, SensynthError
+from .game import Game, default_memory_budget
 from .solve import Solution, solve
 
 #: Default width of the intervals.
 DEFAULT_EPSILON = 1e-6
+#: Working memory of the solver per game state (bounds of both sides, roles, components,
+#: end components, the predecessor index of the graph analysis), measured on products of
+#: 5-35 million states, and per edge (that index).
+BYTES_PER_STATE = 200
+BYTES_PER_EDGE = 4
 
 
 class Values:
@@ -162,6 +167,7 @@ def values(
     solution: Solution | None = None,
     time_limit: float | None = None,
     max_iterations: int = 100,
+    max_memory: int | None = None,
 ) -> Values:
     """The values of ``game`` as certified intervals (in Rust, GIL released).
 
@@ -172,16 +178,28 @@ def values(
         time_limit: Seconds after which the search stops; the bounds stay sound and
             :attr:`Values.complete` tells whether they reached ε.
         max_iterations: Rounds of strategy improvement per side, at most.
+        max_memory: Budget in bytes on the solver's working memory (default: 80% of physical
+            memory), checked before any work from :data:`BYTES_PER_STATE` and
+            :data:`BYTES_PER_EDGE`.
 
     Raises:
         InvalidArgumentError: ``epsilon`` outside (0, 1), ``time_limit`` not positive,
             ``solution`` of another game.
+        BudgetError: The estimated working memory is over ``max_memory``.
     """
     eps = check_epsilon(epsilon)
     if time_limit is not None and not (
         isinstance(time_limit, numbers.Real) and math.isfinite(time_limit) and time_limit > 0
     ):
         raise InvalidArgumentError(f"values(): time_limit must be positive, got {time_limit!r}")
+    budget = default_memory_budget() if max_memory is None else int(max_memory)
+    need = BYTES_PER_STATE * game.num_states + BYTES_PER_EDGE * game.num_edges
+    if budget is not None and need > budget:
+        raise BudgetError(
+            f"values(): the game's {game.num_states:,} states need about "
+            f"{need / 2**30:.1f} GiB of working memory, over the budget of "
+            f"{budget / 2**30:.1f} GiB (max_memory; --max-memory on the command line)"
+        )
     if solution is None:
         solution = solve(game)
     elif solution.game is not game and not solution.core.game.same_play(game.core):
