@@ -351,21 +351,35 @@ pub fn max_reach<M: Model + ?Sized>(
         );
         comp_mecs.sort_unstable();
         comp_mecs.dedup();
+        // The component's rows, copied once into flat arrays (a product computes every
+        // target on the fly, a game's probabilities go through its arena): the sweeps then
+        // read memory in order.
+        let rows = Rows::of(m, role, members, &mec);
         loop {
             sweeps += 1;
             let mut width = 0.0f64;
             let mut change = 0.0f64;
-            for &q in members {
-                if mec[q as usize] != NONE {
-                    continue;
-                }
-                let (l, h) = update(q, &lo, &hi);
+            for (i, &q) in rows.state.iter().enumerate() {
+                let r = rows.off[i] as usize..rows.off[i + 1] as usize;
+                let (l, h) = if rows.choose[i] {
+                    rows.dst[r].iter().fold((0.0f64, 0.0f64), |(l, h), &w| {
+                        (l.max(lo[w as usize]), h.max(hi[w as usize]))
+                    })
+                } else {
+                    rows.dst[r.clone()]
+                        .iter()
+                        .zip(&rows.prob[r])
+                        .fold((0.0, 0.0), |(l, h), (&w, &p)| {
+                            (l + p * lo[w as usize], h + p * hi[w as usize])
+                        })
+                };
                 // Both sequences are monotone: keep the better bound (rounding cannot undo
                 // progress).
-                let (l, h) = (l.max(lo[q as usize]), h.min(hi[q as usize]));
-                change = change.max(l - lo[q as usize]).max(hi[q as usize] - h);
-                lo[q as usize] = l;
-                hi[q as usize] = h;
+                let q = q as usize;
+                let (l, h) = (l.max(lo[q]), h.min(hi[q]));
+                change = change.max(l - lo[q]).max(hi[q] - h);
+                lo[q] = l;
+                hi[q] = h;
             }
             for &k in comp_mecs.iter() {
                 let (l, h) = mec_value(k as usize, &lo, &hi);
@@ -397,6 +411,45 @@ pub fn max_reach<M: Model + ?Sized>(
     };
     let complete = bounds.complete && bounds.width() <= eps;
     Bounds { complete, ..bounds }
+}
+
+/// The rows of a component's states outside MECs, flat: a chooser's targets (it takes the
+/// best), or a chance or fixed state's targets with their probabilities (the average).
+struct Rows {
+    state: Vec<u32>,
+    choose: Vec<bool>,
+    off: Vec<u32>,
+    dst: Vec<u32>,
+    prob: Vec<f64>,
+}
+
+impl Rows {
+    fn of<M: Model + ?Sized>(m: &M, role: &[Role], members: &[u32], mec: &[u32]) -> Rows {
+        let mut rows = Rows {
+            state: Vec::new(),
+            choose: Vec::new(),
+            off: vec![0],
+            dst: Vec::new(),
+            prob: Vec::new(),
+        };
+        for &q in members {
+            if mec[q as usize] != NONE {
+                continue;
+            }
+            let r = role[q as usize];
+            for e in role_edges(m, r, q) {
+                rows.dst.push(m.dst(e));
+                rows.prob.push(match r {
+                    Role::Chance => m.prob(q, e),
+                    _ => 1.0,
+                });
+            }
+            rows.state.push(q);
+            rows.choose.push(r == Role::Choose);
+            rows.off.push(rows.dst.len() as u32);
+        }
+        rows
+    }
 }
 
 /// The states that can reach `target` along the moves their roles allow (prob > 0), and
