@@ -728,8 +728,11 @@ mod tests {
     use crate::solve::solve_buchi;
     use crate::stateset::StateSet;
 
-    /// A game from (owner, [(action, dst, prob)]) rows; probabilities NaN where not random.
-    fn game(rows: &[(Player, &[(u32, u32, f64)])], accepting: &[u32]) -> Arc<Game> {
+    /// A state's owner and moves (action, target, probability: NaN where not random).
+    type Row<'a> = (Player, &'a [(u32, u32, f64)]);
+
+    /// A game from its rows.
+    fn game(rows: &[Row<'_>], accepting: &[u32]) -> Arc<Game> {
         let n = rows.len();
         let (mut src, mut act, mut dst, mut prob) = (vec![], vec![], vec![], vec![]);
         for (q, (_, edges)) in rows.iter().enumerate() {
@@ -816,7 +819,10 @@ mod tests {
                 epsilon: e,
                 ..ValueOptions::default()
             };
-            assert!(matches!(values(&sol, &opts), Err(Error::InvalidArgument(_))));
+            assert!(matches!(
+                values(&sol, &opts),
+                Err(Error::InvalidArgument(_))
+            ));
         }
     }
 }
