@@ -229,9 +229,12 @@ def test_noisy_options_reach_the_run(capsys):
     assert code == 0
     for label in ("crashes", "risk bound", "readings", "visits to F"):
         assert label in out
-    # Without noise the risk bound is 0 and the run is the exact planner's.
-    code, out, _ = run(capsys, "wumpus", "--steps", "300", "--risk", "0.5", "--json")
+    # Without noise the risk bound is 0 and the run is the exact planner's; --risk then has
+    # nothing to bound, and is refused rather than ignored.
+    code, out, _ = run(capsys, "wumpus", "--steps", "300", "--json")
     assert json.loads(out)["risk_bound"] == 0
+    code, _, err = run(capsys, "wumpus", "--steps", "300", "--risk", "0.5", "--json")
+    assert code == 2 and "--risk" in err
 
 
 def test_help_names_defaults_and_minimums(capsys):

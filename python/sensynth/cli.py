@@ -534,6 +534,14 @@ def _cmd_experiment(args: argparse.Namespace, scenario: Any) -> int:
             false_negative=args.false_negative,
             delay=args.delay,
         )
+    for flag, given in (("--risk", args.risk), ("--reading-budget", args.reading_budget)):
+        # The noisy rule's options mean nothing with exact sensors: refused, not ignored.
+        if given is not None and scenario.noise.is_exact:
+            raise _UsageError(
+                f"argument {flag}: an option of the noisy rule, and the sensors are exact "
+                "(give --false-positive, --false-negative or --delay, or the scenario's "
+                "[sensors] error model)"
+            )
     if args.gif_steps is not None and not args.gif:
         raise _UsageError("argument --gif-steps: the frames of the animation; give --gif FILE.gif")
     gif_steps = 100 if args.gif_steps is None else args.gif_steps
@@ -1258,7 +1266,7 @@ def _cmd_exact(args: argparse.Namespace) -> int:
             f"argument --max-antichain: bounds the sure part's antichain, which {why} does "
             "not build"
         )
-    max_antichain = DEFAULT_MAX_ANTICHAIN if args.max_antichain is None else args.max_antichain
+    max_antichain = args.max_antichain  # None: the default, where it applies
     game, sol, _ = _load_model(args)
     status = None
     if not args.json and sys.stderr.isatty():

@@ -308,7 +308,7 @@ def export_closed_loop_drn(
     path: str | Path | None = None,
     *,
     mode: str = "paper",
-    sensing_budget: int = DEFAULT_SENSING_BUDGET,
+    sensing_budget: int | None = None,
     max_configurations: int = DEFAULT_MAX_CONFIGURATIONS,
     max_memory: int | None = None,
     max_nodes: int | None = None,
@@ -324,7 +324,8 @@ def export_closed_loop_drn(
             (None: ``solve_exact(game, objective="almost-sure")``'s).
         path: Where to write the file (atomically); None: only return the text.
         mode: The controller: a progress mode of the composite controller, or ``"exact"``.
-        sensing_budget: Node budget of one sensing search (composite controller).
+        sensing_budget: Node budget of one sensing search (composite controller; default
+            :data:`~sensynth.planner.DEFAULT_SENSING_BUDGET`; refused with ``"exact"``).
         max_configurations: Budget on the closed loop's configurations.
         max_memory: Budget in bytes on the export (default: 80% of physical memory): it
             lowers the configurations' budget to what it holds (:func:`cost`).
@@ -356,6 +357,11 @@ def export_closed_loop_drn(
                 "export_closed_loop_drn(): max_nodes bounds the composite controller's "
                 "machine; the exact controller has none (bound max_configurations)"
             )
+        if sensing_budget is not None:
+            raise InvalidArgumentError(
+                "export_closed_loop_drn(): sensing_budget bounds the composite controller's "
+                "sensing search; the exact controller has none"
+            )
 
         given = controller
         if given is None:
@@ -384,9 +390,8 @@ def export_closed_loop_drn(
             sol = solve(game) if controller is None else controller
             expect(sol, Solution, "export_closed_loop_drn()", "controller")
             extra = {} if max_nodes is None else {"max_nodes": max_nodes}
-            machine = export_controller(
-                game, sol, mode=mode, sensing_budget=sensing_budget, **extra
-            )
+            budget_s = DEFAULT_SENSING_BUDGET if sensing_budget is None else sensing_budget
+            machine = export_controller(game, sol, mode=mode, sensing_budget=budget_s, **extra)
         initial = _composite(game, machine, loop)
         name = mode
     return _write(game, loop, initial, name, path)

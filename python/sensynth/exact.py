@@ -209,7 +209,7 @@ def solve_exact(
     objective: str = "both",
     mode: str = "antichain",
     max_sets: int = DEFAULT_MAX_SETS,
-    max_antichain: int = DEFAULT_MAX_ANTICHAIN,
+    max_antichain: int | None = None,
     time_limit: float | None = None,
     progress: ProgressCallback | None = None,
     sensing_reduction: bool = True,
@@ -241,6 +241,15 @@ def solve_exact(
     if mode not in MODES:
         raise InvalidArgumentError(f"solve_exact(): mode {mode!r} is not one of {', '.join(MODES)}")
     natural(max_sets, "solve_exact()", "max_sets")
+    if max_antichain is None:
+        max_antichain = DEFAULT_MAX_ANTICHAIN
+    elif mode == "explicit" or objective == "almost-sure":
+        # Refused rather than ignored: only the antichain search of sure winning has one.
+        raise InvalidArgumentError(
+            "solve_exact(): max_antichain bounds the antichain search of sure winning "
+            f"(mode 'antichain', objective 'sure' or 'both'), not mode {mode!r} with "
+            f"objective {objective!r}"
+        )
     natural(max_antichain, "solve_exact()", "max_antichain")
     if time_limit is not None:
         if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
