@@ -27,6 +27,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
 
+from report import splice  # noqa: E402 - bench/ is on sys.path
+
 BEGIN, END = "<!-- stochastic:begin -->", "<!-- stochastic:end -->"
 
 # name: (scenario parameters, what it is)
@@ -209,17 +211,6 @@ def report(rows: list[dict[str, Any]], prows: list[dict[str, Any]], elapsed: flo
     return "\n".join(lines) + "\n"
 
 
-def splice(path: Path, block: str) -> None:
-    """Replace the marked block of ``path`` (appended if absent)."""
-    text = path.read_text() if path.exists() else ""
-    if BEGIN in text and END in text:
-        a, b = text.index(BEGIN), text.index(END) + len(END)
-        text = text[:a] + block.rstrip("\n") + text[b:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + block
-    path.write_text(text)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -272,7 +263,7 @@ def main() -> int:
         (rows if n in CASES else prows).append(row)
         print(json.dumps(row), flush=True)
     block = report(rows, prows, time.perf_counter() - t0)
-    splice(out, block)
+    splice(out, block, BEGIN, END)
     if rows and not args.cases and args.out is None:
         # The figure of docs/stochastic.md belongs to the full run.
         from sensynth.plot import plot_scaling

@@ -59,6 +59,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
 
+from report import splice  # noqa: E402 - bench/ is on sys.path
+
 BEGIN, END = "<!-- values:begin -->", "<!-- values:end -->"
 EPSILON = 1e-6
 MEMORY_LIMIT = 12 * 2**30  # address space of a worker
@@ -712,17 +714,6 @@ def report(rows: list[tuple[str, dict[str, Any]]], args: argparse.Namespace, ela
     return "\n".join(lines) + "\n"
 
 
-def splice(path: Path, block: str) -> None:
-    """Replace the marked block of ``path`` (appended if absent)."""
-    text = path.read_text() if path.exists() else ""
-    if BEGIN in text and END in text:
-        a, b = text.index(BEGIN), text.index(END) + len(END)
-        text = text[:a] + block.rstrip("\n") + text[b:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + block
-    path.write_text(text)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -765,7 +756,7 @@ def main() -> int:
         elapsed = meta.get("elapsed", args.elapsed or 0.0)
         block = report(list(got.items()), args, elapsed)
         out = Path(args.out) if args.out else ROOT / "docs" / "benchmarks.md"
-        splice(out, block)
+        splice(out, block, BEGIN, END)
         print(block)
         return 0
     names = args.cases or [n for n, (_, _, quick) in CASES.items() if quick or not args.quick]
@@ -797,7 +788,7 @@ def main() -> int:
         args.json.write_text(
             json.dumps({"meta": meta, "rows": dict(rows)}, indent=1), encoding="utf-8"
         )
-    splice(out, block)
+    splice(out, block, BEGIN, END)
     print(block)
     print(f"wrote {out}", file=sys.stderr)
     return 0
