@@ -551,11 +551,11 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
     let game = sol.game().clone();
     let n = game.num_states();
     let eps = opts.epsilon;
-    let limits = Limits {
+    let mut limits = Limits {
         epsilon: eps / 8.0,
         deadline: opts.deadline,
     };
-    let tol = eps / 2.0;
+    let mut tol = eps / 2.0;
     let timed_out = || opts.deadline.is_some_and(|d| Instant::now() > d);
     let mut evaluations = 0u32;
     // Start: 1 on Win₁, 0 elsewhere (the system heads for F and Win₁ with positive probability).
@@ -595,69 +595,84 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
         low = evaluate_system(&game, &sigma, Some(sol), limits);
     }
     evaluations += 2;
-    let mut rounds = 0u32;
-    while gap(&low, &high) > eps && rounds < opts.max_iterations && !timed_out() {
-        rounds += 1;
-        let mut changed = false;
-        // Both sides improve from their own values (strategy iteration), else from the best
-        // estimate so far, else from the other side's bounds; candidates are made lazily.
-        let estimate = |low: &Bounds, high: &Bounds| -> Vec<f64> {
-            low.lo
-                .iter()
-                .zip(&high.hi)
-                .map(|(&l, &h)| 0.5 * (l + h))
-                .collect()
-        };
-        let order: [u8; 3] = if adversary_chooses {
-            [0, 1, 2]
-        } else {
-            [2, 0, 1]
-        };
-        for k in order {
-            let s = match k {
-                0 => improve(sol, &sigma, &midpoint(&low), tol, Player::System),
-                1 => system_step(sol, &estimate(&low, &high), tol),
-                _ => system_step(sol, &midpoint(&high), tol),
-            };
-            phases.done("system step");
-            if s == sigma {
-                continue;
-            }
-            let b = evaluate_system(&game, &s, Some(sol), limits);
-            evaluations += 1;
-            if no_worse(&b.lo, &low.lo, tol / 4.0, true) && b.lo != low.lo {
-                sigma = s;
-                low = b;
-                changed = true;
+    // Values closer than the tolerance share a class, which may cost up to about that much
+    // per step: where the interval stays wider than ε, the search goes on with a finer
+    // tolerance and finer evaluations (at most twice).
+    for refinement in 0..3 {
+        if refinement > 0 {
+            if gap(&low, &high) <= eps || timed_out() {
                 break;
             }
+            tol /= 16.0;
+            limits.epsilon /= 16.0;
+            low = evaluate_system(&game, &sigma, Some(sol), limits);
+            high = evaluate_adversary(&game, &tau, Some(sol), limits);
+            evaluations += 2;
         }
-        if gap(&low, &high) <= eps || timed_out() {
-            break;
-        }
-        if adversary_chooses {
-            for k in 0..3u8 {
-                let t = match k {
-                    0 => improve(sol, &tau, &midpoint(&high), tol, Player::Environment),
-                    1 => adversary_step(sol, &estimate(&low, &high), tol),
-                    _ => adversary_step(sol, &midpoint(&low), tol),
+        let mut rounds = 0u32;
+        while gap(&low, &high) > eps && rounds < opts.max_iterations && !timed_out() {
+            rounds += 1;
+            let mut changed = false;
+            // Both sides improve from their own values (strategy iteration), else from the best
+            // estimate so far, else from the other side's bounds; candidates are made lazily.
+            let estimate = |low: &Bounds, high: &Bounds| -> Vec<f64> {
+                low.lo
+                    .iter()
+                    .zip(&high.hi)
+                    .map(|(&l, &h)| 0.5 * (l + h))
+                    .collect()
+            };
+            let order: [u8; 3] = if adversary_chooses {
+                [0, 1, 2]
+            } else {
+                [2, 0, 1]
+            };
+            for k in order {
+                let s = match k {
+                    0 => improve(sol, &sigma, &midpoint(&low), tol, Player::System),
+                    1 => system_step(sol, &estimate(&low, &high), tol),
+                    _ => system_step(sol, &midpoint(&high), tol),
                 };
-                phases.done("adversary step");
-                if t == tau {
+                phases.done("system step");
+                if s == sigma {
                     continue;
                 }
-                let b = evaluate_adversary(&game, &t, Some(sol), limits);
+                let b = evaluate_system(&game, &s, Some(sol), limits);
                 evaluations += 1;
-                if no_worse(&b.hi, &high.hi, tol / 4.0, false) && b.hi != high.hi {
-                    tau = t;
-                    high = b;
+                if no_worse(&b.lo, &low.lo, tol / 4.0, true) && b.lo != low.lo {
+                    sigma = s;
+                    low = b;
                     changed = true;
                     break;
                 }
             }
-        }
-        if !changed {
-            break;
+            if gap(&low, &high) <= eps || timed_out() {
+                break;
+            }
+            if adversary_chooses {
+                for k in 0..3u8 {
+                    let t = match k {
+                        0 => improve(sol, &tau, &midpoint(&high), tol, Player::Environment),
+                        1 => adversary_step(sol, &estimate(&low, &high), tol),
+                        _ => adversary_step(sol, &midpoint(&low), tol),
+                    };
+                    phases.done("adversary step");
+                    if t == tau {
+                        continue;
+                    }
+                    let b = evaluate_adversary(&game, &t, Some(sol), limits);
+                    evaluations += 1;
+                    if no_worse(&b.hi, &high.hi, tol / 4.0, false) && b.hi != high.hi {
+                        tau = t;
+                        high = b;
+                        changed = true;
+                        break;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
         }
     }
     let complete = gap(&low, &high) <= eps;
