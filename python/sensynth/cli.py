@@ -330,9 +330,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     t1 = time.perf_counter()
     sol = solve(game)
     t2 = time.perf_counter()
-    vals = _values_of(args, game, sol)
+    threshold = _threshold_of(args)
+    vals = _values_of(args, game, sol, threshold)
     t3 = time.perf_counter()
-    verdict = _threshold_verdict(args, vals)
+    verdict = _threshold_verdict(args, threshold, vals)
     if args.pgsolver:
         text = game.to_pgsolver()
         assert isinstance(text, str)
@@ -358,7 +359,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if vals is not None:
             doc["value"] = _Exact(vals.to_json())
             doc["value_s"] = t3 - t2
-            doc["value_reading"] = _value_reading(game)
+            doc["value_reading"] = _value_reading(partial)
             if verdict is not None:
                 doc["threshold"] = verdict
         _print_json(doc)
@@ -384,7 +385,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "value at the initial states",
             f"[{lo:.9g}, {hi:.9g}]" + ("" if vals.complete else " (incomplete)"),
         )
-        t.add_row("value reading", _value_reading(game))
+        t.add_row("value reading", _value_reading(partial))
         if verdict is not None:
             t.add_row(f"property {verdict['property']}", _fmt(verdict["holds"]))
         t.add_row("value (s)", _fmt(t3 - t2))
@@ -421,23 +422,26 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
-def _values_of(args: argparse.Namespace, game: Any, sol: Any) -> Any:
+def _values_of(
+    args: argparse.Namespace, game: Any, sol: Any, threshold: tuple[str, float] | None
+) -> Any:
     """The game's values when ``--value`` is given (or the property has a threshold)."""
     from .values import values
 
     if getattr(args, "epsilon", None) is not None and not args.value:
         raise InvalidArgumentError("--epsilon: only with --value")
-    if not (args.value or _threshold_of(args) is not None):
+    if not (args.value or threshold is not None):
         return None
     eps = args.epsilon if args.epsilon is not None else 1e-6
     return values(game, eps, solution=sol, max_memory=_memory(args))
 
 
-def _value_reading(game: Any) -> str:
-    """What the values are a probability of, in words (for tables and JSON)."""
-    import numpy as np
+def _value_reading(partial: bool) -> str:
+    """What the values are a probability of, in words, for tables and JSON.
 
-    if len(np.unique(np.asarray(game.obs))) < game.num_states:
+    ``partial``: some states share an observation (the values then ignore it).
+    """
+    if partial:
         return (
             "complete information: an upper bound of what an observation-based controller "
             "reaches (the observations are ignored)"
@@ -448,9 +452,9 @@ def _value_reading(game: Any) -> str:
 def _threshold_of(args: argparse.Namespace) -> tuple[str, float] | None:
     """The quantitative threshold of a Storm property (``P>=0.9 [...]``), if any."""
     given = getattr(args, "property", None)
-    from .io import format_of
+    from .io import STORM_FORMATS, format_of
 
-    if not given or format_of(args.file) not in ("prism", "jani", "drn"):
+    if not given or format_of(args.file) not in STORM_FORMATS:
         return None
     from .storm import read_properties, select_property
 
@@ -458,12 +462,13 @@ def _threshold_of(args: argparse.Namespace) -> tuple[str, float] | None:
     return select_property(read_properties(given[0]), select, "--property").threshold
 
 
-def _threshold_verdict(args: argparse.Namespace, vals: Any) -> dict[str, Any] | None:
+def _threshold_verdict(
+    args: argparse.Namespace, threshold: tuple[str, float] | None, vals: Any
+) -> dict[str, Any] | None:
     """The verdict of the threshold at the initial states, or None without a threshold."""
-    th = _threshold_of(args)
-    if th is None or vals is None:
+    if threshold is None or vals is None:
         return None
-    op, bound = th
+    op, bound = threshold
     lo, hi = vals.initial
     decide = {
         ">=": (lo >= bound, hi < bound),

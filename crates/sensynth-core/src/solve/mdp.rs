@@ -270,7 +270,6 @@ pub fn max_reach<M: Model + ?Sized>(
     let comps = components(m, role, &maybe);
     phases.done("components");
     // Every component of `maybe` reaches the target; they start the MEC refinement.
-    let comp_reach = vec![true; comps.len()];
     let (mec, num_mecs) = end_components_from(m, role, maybe.clone(), Some(comps.clone()));
     phases.done("end components");
     let mut lo: Vec<f64> = target.iter().map(|&t| if t { 1.0 } else { 0.0 }).collect();
@@ -323,10 +322,7 @@ pub fn max_reach<M: Model + ?Sized>(
     };
     let mut comp_mecs: Vec<u32> = Vec::new();
     let mut local = vec![NONE; n];
-    for (c, &cr) in comp_reach.iter().enumerate() {
-        if !cr {
-            continue;
-        }
+    for c in 0..comps.len() {
         let members = comps.of(c);
         let single = members.len() == 1;
         let cyclic = !single

@@ -558,10 +558,6 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
     let mut tol = eps / 2.0;
     let timed_out = || opts.deadline.is_some_and(|d| Instant::now() > d);
     let mut evaluations = 0u32;
-    // Start: 1 on Win₁, 0 elsewhere (the system heads for F and Win₁ with positive probability).
-    let start: Vec<f64> = (0..n as u32)
-        .map(|q| if sol.is_winning(q) { 1.0 } else { 0.0 })
-        .collect();
     let mut phases = crate::timing::Phases::start("values");
     let gap = |low: &Bounds, high: &Bounds| {
         low.lo
@@ -581,6 +577,11 @@ pub fn values(sol: &Solution, opts: &ValueOptions) -> Result<Values> {
     });
     let (mut sigma, mut low, mut tau, mut high);
     if adversary_chooses {
+        // Start: 1 on Win₁, 0 elsewhere (the system heads for F and Win₁ with positive
+        // probability).
+        let start: Vec<f64> = (0..n as u32)
+            .map(|q| if sol.is_winning(q) { 1.0 } else { 0.0 })
+            .collect();
         sigma = system_step(sol, &start, tol);
         phases.done("system step");
         low = evaluate_system(&game, &sigma, Some(sol), limits);
